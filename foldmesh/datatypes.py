@@ -1,0 +1,201 @@
+"""Small frozen dataclasses, one per domain concept.
+
+They hold plain numpy arrays, check their shapes in ``__post_init__`` and are
+never mutated: every stage returns new objects.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = ["PointCloud", "TriSurface", "Polyline", "Boundary", "PLC", "TetMesh"]
+
+
+def _frozen_array(value, name: str, *, dtype, ndim: int, width: int | None) -> np.ndarray:
+    array = np.array(value, dtype=dtype, copy=True)
+    if array.ndim != ndim or (width is not None and array.shape[-1] != width):
+        shape = "(n,)" if ndim == 1 else f"(n, {width})"
+        raise ValueError(f"{name} must have shape {shape}, got {array.shape}")
+    array.setflags(write=False)
+    return array
+
+
+@dataclass(frozen=True)
+class PointCloud:
+    """Scattered points of one surface.
+
+    Parameters
+    ----------
+    points : (n, 3) float
+        Coordinates.
+    name : str
+        Where the points came from (surface name or file), used in messages.
+    """
+
+    points: np.ndarray
+    name: str = ""
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "points", _frozen_array(self.points, "points", dtype=float, ndim=2, width=3))
+
+    def __len__(self) -> int:
+        return len(self.points)
+
+
+@dataclass(frozen=True)
+class TriSurface:
+    """A triangulated surface.
+
+    Parameters
+    ----------
+    vertices : (n, 3) float
+    faces : (m, 3) int
+        Vertex indices of each triangle.
+    name : str
+    """
+
+    vertices: np.ndarray
+    faces: np.ndarray
+    name: str = ""
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "vertices", _frozen_array(self.vertices, "vertices", dtype=float, ndim=2, width=3))
+        object.__setattr__(self, "faces", _frozen_array(self.faces, "faces", dtype=np.int64, ndim=2, width=3))
+        if self.faces.size and (self.faces.min() < 0 or self.faces.max() >= len(self.vertices)):
+            raise ValueError(f"faces of {self.name or 'surface'} index vertices outside 0..{len(self.vertices) - 1}")
+
+
+@dataclass(frozen=True)
+class Polyline:
+    """An ordered chain of points, e.g. a well trajectory or an intersection line.
+
+    Parameters
+    ----------
+    points : (n, 3) float
+    closed : bool
+        Whether the last point connects back to the first.
+    name : str
+    """
+
+    points: np.ndarray
+    closed: bool = False
+    name: str = ""
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "points", _frozen_array(self.points, "points", dtype=float, ndim=2, width=3))
+
+    @property
+    def length(self) -> float:
+        """Total length along the chain."""
+        pts = np.vstack([self.points, self.points[:1]]) if self.closed else self.points
+        return float(np.linalg.norm(np.diff(pts, axis=0), axis=1).sum())
+
+
+@dataclass(frozen=True)
+class Boundary:
+    """An ordered closed boundary loop of a surface.
+
+    Parameters
+    ----------
+    points : (n, 3) float
+        Loop vertices in order; the last connects back to the first.
+    corners : (k,) int
+        Indices into ``points`` of corner vertices (interior angle < 135 deg).
+    """
+
+    points: np.ndarray
+    corners: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "points", _frozen_array(self.points, "points", dtype=float, ndim=2, width=3))
+        object.__setattr__(self, "corners", _frozen_array(self.corners, "corners", dtype=np.int64, ndim=1, width=None))
+
+
+@dataclass(frozen=True)
+class PLC:
+    """A welded piecewise linear complex made of triangles.
+
+    Parameters
+    ----------
+    vertices : (n, 3) float
+    triangles : (m, 3) int
+    markers : (m,) int
+        Facet marker (surface id) of each triangle.
+    """
+
+    vertices: np.ndarray
+    triangles: np.ndarray
+    markers: np.ndarray
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "vertices", _frozen_array(self.vertices, "vertices", dtype=float, ndim=2, width=3))
+        object.__setattr__(self, "triangles", _frozen_array(self.triangles, "triangles", dtype=np.int64, ndim=2, width=3))
+        object.__setattr__(self, "markers", _frozen_array(self.markers, "markers", dtype=np.int64, ndim=1, width=None))
+        if len(self.markers) != len(self.triangles):
+            raise ValueError(f"PLC has {len(self.triangles)} triangles but {len(self.markers)} markers")
+
+
+@dataclass(frozen=True)
+class TetMesh:
+    """A tetrahedral mesh with materials and marked faces.
+
+    Parameters
+    ----------
+    points : (n, 3) float
+    tets : (m, 4) int
+    material_ids : (m,) int
+    faces : (k, 3) int
+        Triangles of the mesh that lie on PLC facets.
+    facet_markers : (k,) int
+    face_tets : (k, 2) int
+        Tetrahedra on either side of each face; -1 where there is none.
+    """
+
+    points: np.ndarray
+    tets: np.ndarray
+    material_ids: np.ndarray
+    faces: np.ndarray
+    facet_markers: np.ndarray
+    face_tets: np.ndarray
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "points", _frozen_array(self.points, "points", dtype=float, ndim=2, width=3))
+        object.__setattr__(self, "tets", _frozen_array(self.tets, "tets", dtype=np.int64, ndim=2, width=4))
+        object.__setattr__(self, "material_ids", _frozen_array(self.material_ids, "material_ids", dtype=np.int64, ndim=1, width=None))
+        object.__setattr__(self, "faces", _frozen_array(self.faces, "faces", dtype=np.int64, ndim=2, width=3))
+        object.__setattr__(self, "facet_markers", _frozen_array(self.facet_markers, "facet_markers", dtype=np.int64, ndim=1, width=None))
+        object.__setattr__(self, "face_tets", _frozen_array(self.face_tets, "face_tets", dtype=np.int64, ndim=2, width=2))
+        if len(self.material_ids) != len(self.tets):
+            raise ValueError(f"{len(self.tets)} tets but {len(self.material_ids)} material ids")
+        if not (len(self.faces) == len(self.facet_markers) == len(self.face_tets)):
+            raise ValueError("faces, facet_markers and face_tets must have the same length")
+
+
+@dataclass(frozen=True)
+class PlaneFrame:
+    """An orthonormal frame of a parameter plane.
+
+    Parameters
+    ----------
+    origin : (3,) float
+    axes : (3, 3) float
+        Rows ``e1, e2, n``: two in-plane directions and the normal
+        (right-handed).
+    """
+
+    origin: np.ndarray
+    axes: np.ndarray
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "origin", _frozen_array(self.origin, "origin", dtype=float, ndim=1, width=3))
+        object.__setattr__(self, "axes", _frozen_array(self.axes, "axes", dtype=float, ndim=2, width=3))
+
+    def to_local(self, points: np.ndarray) -> np.ndarray:
+        """(n, 3) model coordinates -> (n, 3) local ``(u, v, w)``."""
+        return (np.asarray(points, dtype=float) - self.origin) @ self.axes.T
+
+    def to_model(self, local: np.ndarray) -> np.ndarray:
+        """(n, 3) local ``(u, v, w)`` -> (n, 3) model coordinates."""
+        return np.asarray(local, dtype=float) @ self.axes + self.origin

@@ -1,0 +1,321 @@
+"""The intersection network: polylines where surfaces meet, with their triple points.
+
+Given the working meshes of all surfaces, every pair is intersected, the
+segments are chained into polylines, the points where three surfaces meet
+(triple points) are found and inserted into all three polylines at the same
+coordinates, and every polyline is resampled at its target length between its
+fixed nodes.  Both surfaces of a polyline later receive exactly these nodes as
+constrained edges, which is what makes the assembled PLC conforming.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+
+import numba
+import numpy as np
+
+from foldmesh.plc.intersect import chain_segments, intersect_meshes
+
+__all__ = ["Line", "intersection_lines", "insert_triple_points", "resample_lines", "segment_crossings"]
+
+log = logging.getLogger(__name__)
+
+
+@dataclass
+class Line:
+    """An intersection polyline between two surfaces (indices into the surface list).
+
+    ``fixed`` holds indices of nodes that resampling must keep: end points and
+    triple points.
+    """
+
+    pair: tuple[int, int]
+    points: np.ndarray
+    closed: bool
+    fixed: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+
+    def __post_init__(self) -> None:
+        if not self.closed and len(self.fixed) == 0:
+            self.fixed = np.array([0, len(self.points) - 1], dtype=np.int64)
+
+
+def intersection_lines(meshes, boxes, *, clip_lower, clip_upper, tol: float) -> list[Line]:
+    """Intersect every pair of working meshes.
+
+    Parameters
+    ----------
+    meshes : list of (vertices (n, 3), faces (m, 3))
+    boxes : (s, 2, 3) float
+        Axis-aligned bounds of each mesh, to skip pairs that cannot meet.
+    clip_lower, clip_upper : (3,) float
+        Only the parts of the lines inside this box are kept (plus the first
+        node outside it, so lines reach past the box).
+    tol : float
+        Absolute length tolerance of the kernel.
+
+    Returns
+    -------
+    list of Line
+    """
+    lines: list[Line] = []
+    for i in range(len(meshes)):
+        for j in range(i + 1, len(meshes)):
+            if np.any(boxes[i, 0] > boxes[j, 1] + tol) or np.any(boxes[j, 0] > boxes[i, 1] + tol):
+                continue
+            segments, _ = intersect_meshes(*meshes[i], *meshes[j], tol=tol)
+            if len(segments) == 0:
+                continue
+            for points, closed in chain_segments(segments, tol=tol):
+                for piece, piece_closed in _clip(points, closed, clip_lower, clip_upper):
+                    lines.append(Line((i, j), piece, piece_closed))
+    return lines
+
+
+def _clip(points: np.ndarray, closed: bool, lower, upper):
+    """Pieces of a polyline inside a box (Liang-Barsky clipping of every segment)."""
+    seg = _segments(points, closed)
+    p, d = seg[:, 0], seg[:, 1] - seg[:, 0]
+    lower, upper = np.asarray(lower, float), np.asarray(upper, float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t_lo = (lower - p) / d
+        t_hi = (upper - p) / d
+    t_enter = np.where(d == 0, np.where(p >= lower, -np.inf, np.inf), np.minimum(t_lo, t_hi))
+    t_exit = np.where(d == 0, np.where(p <= upper, np.inf, -np.inf), np.maximum(t_lo, t_hi))
+    a = np.clip(t_enter.max(axis=1), 0.0, 1.0)
+    b = np.clip(t_exit.min(axis=1), 0.0, 1.0)
+    valid = b > a
+    if valid.all() and np.all(a == 0) and np.all(b == 1):
+        return [(points, closed)]
+    if not valid.any():
+        return []
+    # A piece continues from one segment to the next when both are kept whole at the joint.
+    joins = valid[:-1] & valid[1:] & (b[:-1] == 1.0) & (a[1:] == 0.0)
+    idx = np.flatnonzero(valid)
+    starts = [i for i in idx if i == 0 or not joins[i - 1]]
+    pieces = []
+    for i in starts:
+        j = i
+        while j + 1 < len(seg) and joins[j]:
+            j += 1
+        body = [p[i] + a[i] * d[i]] + [seg[k, 1] for k in range(i, j)] + [p[j] + b[j] * d[j]]
+        pieces.append(np.array(body))
+    if closed and len(pieces) > 1 and valid[0] and valid[-1] and a[0] == 0.0 and b[-1] == 1.0:
+        # The first and last pieces meet at the closing node.
+        pieces[0] = np.vstack([pieces.pop()[:-1], pieces[0]])
+    return [(piece, False) for piece in pieces]
+
+
+@numba.njit(cache=True)
+def _crossings(a, b, eps):
+    # a: (n, 2, 2) segments, b: (m, 2, 2) segments. Returns rows (i, j, s, t) of proper or end crossings.
+    out = []
+    for i in range(a.shape[0]):
+        ax0 = min(a[i, 0, 0], a[i, 1, 0])
+        ax1 = max(a[i, 0, 0], a[i, 1, 0])
+        ay0 = min(a[i, 0, 1], a[i, 1, 1])
+        ay1 = max(a[i, 0, 1], a[i, 1, 1])
+        rx = a[i, 1, 0] - a[i, 0, 0]
+        ry = a[i, 1, 1] - a[i, 0, 1]
+        for j in range(b.shape[0]):
+            if max(b[j, 0, 0], b[j, 1, 0]) < ax0 - eps or min(b[j, 0, 0], b[j, 1, 0]) > ax1 + eps:
+                continue
+            if max(b[j, 0, 1], b[j, 1, 1]) < ay0 - eps or min(b[j, 0, 1], b[j, 1, 1]) > ay1 + eps:
+                continue
+            sx = b[j, 1, 0] - b[j, 0, 0]
+            sy = b[j, 1, 1] - b[j, 0, 1]
+            den = rx * sy - ry * sx
+            if den == 0.0:
+                continue
+            qx = b[j, 0, 0] - a[i, 0, 0]
+            qy = b[j, 0, 1] - a[i, 0, 1]
+            s = (qx * sy - qy * sx) / den
+            t = (qx * ry - qy * rx) / den
+            la = np.sqrt(rx * rx + ry * ry)
+            lb = np.sqrt(sx * sx + sy * sy)
+            if -eps / la <= s <= 1 + eps / la and -eps / lb <= t <= 1 + eps / lb:
+                out.append((float(i), float(j), min(max(s, 0.0), 1.0), min(max(t, 0.0), 1.0)))
+    res = np.empty((len(out), 4))
+    for k in range(len(out)):
+        res[k, 0], res[k, 1], res[k, 2], res[k, 3] = out[k]
+    return res
+
+
+def segment_crossings(a: np.ndarray, b: np.ndarray, *, eps: float) -> np.ndarray:
+    """Crossings of two sets of 2D segments.
+
+    Parameters
+    ----------
+    a : (n, 2, 2) float
+    b : (m, 2, 2) float
+    eps : float
+        Segments that pass within about ``eps`` of each other's end count as
+        crossing there.
+
+    Returns
+    -------
+    (k, 4) float
+        Rows ``(i, j, s, t)``: segment ``a[i]`` at parameter ``s`` meets
+        ``b[j]`` at parameter ``t``.
+    """
+    if len(a) == 0 or len(b) == 0:
+        return np.zeros((0, 4))
+    return _crossings(np.ascontiguousarray(a, float), np.ascontiguousarray(b, float), float(eps))
+
+
+def _segments(points: np.ndarray, closed: bool) -> np.ndarray:
+    nxt = np.roll(points, -1, axis=0) if closed else points[1:]
+    return np.stack([points[: len(nxt)], nxt], axis=1)
+
+
+def insert_triple_points(lines: list[Line], to_uv, *, tol: float) -> tuple[list[Line], np.ndarray]:
+    """Find where three surfaces meet and insert those points into all three lines.
+
+    Two lines on the same surface ``a`` (with partners ``b`` and ``c``) cross
+    at a point that lies on all three surfaces; it is found in the parameter
+    plane of ``a`` and inserted, at identical coordinates, into the ``ab``,
+    ``ac`` and ``bc`` lines.
+
+    Parameters
+    ----------
+    lines : list of Line
+    to_uv : sequence of callables
+        ``to_uv[s](points (n, 3)) -> (n, 2)`` for each surface ``s``.
+    tol : float
+        Crossings and nodes closer than this are merged.
+
+    Returns
+    -------
+    lines : list of Line
+        New lines with triple points inserted and marked fixed.
+    triple_points : (t, 3) float
+    """
+    by_surface: dict[int, list[int]] = {}
+    for k, line in enumerate(lines):
+        for s in line.pair:
+            by_surface.setdefault(s, []).append(k)
+    inserts: list[list[tuple[int, float, np.ndarray]]] = [[] for _ in lines]
+    found: list[np.ndarray] = []
+    for a, members in by_surface.items():
+        segs = {k: _segments(lines[k].points, lines[k].closed) for k in members}
+        uv = {k: to_uv[a](s.reshape(-1, 3)).reshape(-1, 2, 2) for k, s in segs.items()}
+        for x, kx in enumerate(members):
+            for ky in members[x + 1:]:
+                b, c = _other(lines[kx].pair, a), _other(lines[ky].pair, a)
+                if b == c or a > min(b, c):
+                    continue  # the same pair twice, or handled on the lowest surface of the triple
+                hits = segment_crossings(uv[kx], uv[ky], eps=tol)
+                for i, j, s, t in hits:
+                    p = 0.5 * (_at(segs[kx][int(i)], s) + _at(segs[ky][int(j)], t))
+                    found.append(p)
+                    inserts[kx].append((int(i), s, p))
+                    inserts[ky].append((int(j), t, p))
+                    third = _find_line((min(b, c), max(b, c)), p, lines, tol)
+                    if third is None:
+                        log.warning("triple point %s of surfaces %s has no line between the other two", p, (a, b, c))
+                        continue
+                    kz, seg, u = third
+                    inserts[kz].append((seg, u, p))
+    new_lines = [_insert(line, ins, tol) for line, ins in zip(lines, inserts)]
+    triple = np.array(found).reshape(-1, 3)
+    return new_lines, triple
+
+
+def _other(pair, s):
+    return pair[1] if pair[0] == s else pair[0]
+
+
+def _at(segment: np.ndarray, t: float) -> np.ndarray:
+    return segment[0] + t * (segment[1] - segment[0])
+
+
+def _find_line(pair, p, lines, tol):
+    best = None
+    for k, line in enumerate(lines):
+        if line.pair != pair:
+            continue
+        seg = _segments(line.points, line.closed)
+        d = seg[:, 1] - seg[:, 0]
+        t = np.clip(np.einsum("ij,ij->i", p - seg[:, 0], d) / np.maximum(np.einsum("ij,ij->i", d, d), 1e-300), 0, 1)
+        dist = np.linalg.norm(seg[:, 0] + t[:, None] * d - p, axis=1)
+        i = int(np.argmin(dist))
+        if best is None or dist[i] < best[0]:
+            best = (dist[i], k, i, float(t[i]))
+    if best is None or best[0] > 1e3 * tol:
+        return None
+    return best[1], best[2], best[3]
+
+
+def _insert(line: Line, inserts, tol: float) -> Line:
+    points = line.points.copy()
+    fixed = set(int(f) for f in line.fixed)
+    if not inserts:
+        return Line(line.pair, points, line.closed, np.array(sorted(fixed), dtype=np.int64))
+    n = len(points)
+    seg_len = np.linalg.norm(_segments(points, line.closed)[:, 1] - _segments(points, line.closed)[:, 0], axis=1)
+    new_nodes = []  # (position along the line, point, existing index or -1)
+    for seg, t, p in inserts:
+        if t * seg_len[seg] <= tol:
+            points[seg] = p
+            fixed.add(seg)
+        elif (1 - t) * seg_len[seg] <= tol:
+            points[(seg + 1) % n] = p
+            fixed.add((seg + 1) % n)
+        else:
+            new_nodes.append((seg + t, p))
+    position = np.concatenate([np.arange(n, dtype=float), [q for q, _ in new_nodes]])
+    allpts = np.vstack([points] + [p[None] for _, p in new_nodes])
+    is_fixed = np.concatenate([np.isin(np.arange(n), list(fixed)), np.ones(len(new_nodes), bool)])
+    order = np.argsort(position, kind="stable")
+    allpts, is_fixed = allpts[order], is_fixed[order]
+    # Several crossings at one place (e.g. a box corner) must give one node.
+    keep = np.ones(len(allpts), bool)
+    keep[1:] = np.linalg.norm(np.diff(allpts, axis=0), axis=1) > tol
+    if line.closed and len(allpts) > 1 and np.linalg.norm(allpts[-1] - allpts[0]) <= tol:
+        keep[-1] = False
+    merged_fixed = np.maximum.reduceat(is_fixed, np.flatnonzero(keep)) if keep.any() else is_fixed
+    allpts = allpts[keep]
+    fixed_idx = np.flatnonzero(merged_fixed)
+    if not line.closed:
+        fixed_idx = np.union1d(fixed_idx, [0, len(allpts) - 1])
+    return Line(line.pair, allpts, line.closed, fixed_idx.astype(np.int64))
+
+
+def resample_lines(lines: list[Line], lengths) -> list[Line]:
+    """Resample every line between its fixed nodes at ``lengths[k]``; fixed nodes keep their coordinates."""
+    out = []
+    for line, length in zip(lines, lengths):
+        points, fixed = _resample(line.points, line.closed, line.fixed, length)
+        out.append(Line(line.pair, points, line.closed, fixed))
+    return out
+
+
+def _resample(points: np.ndarray, closed: bool, fixed: np.ndarray, length: float):
+    if closed:
+        if len(fixed) == 0:
+            fixed = np.array([0])
+        start = int(fixed[0])
+        points = np.vstack([np.roll(points, -start, axis=0), np.roll(points, -start, axis=0)[:1]])
+        fixed = np.append(np.sort((fixed - start) % (len(points) - 1)), len(points) - 1)
+    seg = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    arc = np.concatenate([[0.0], np.cumsum(seg)])
+    pieces = [points[:1]]
+    fixed_out = [0]
+    for a, b in zip(fixed[:-1], fixed[1:]):
+        total = arc[b] - arc[a]
+        count = max(int(round(total / length)), 1)
+        targets = arc[a] + total * np.arange(1, count + 1) / count
+        new = np.column_stack([np.interp(targets, arc[a: b + 1], points[a: b + 1, k]) for k in range(3)])
+        new[-1] = points[b]  # exact coordinates of the fixed node
+        pieces.append(new)
+        fixed_out.append(fixed_out[-1] + count)
+    result = np.vstack(pieces)
+    fixed_out = np.array(fixed_out, dtype=np.int64)
+    if closed:
+        result = result[:-1]
+        fixed_out = fixed_out[:-1]
+        if len(result) < 3:
+            # A closed loop needs at least three nodes to stay a loop.
+            return _resample(points[:-1], True, np.array([0]), np.linalg.norm(np.diff(points, axis=0), axis=1).sum() / 3.01)
+    return result, fixed_out

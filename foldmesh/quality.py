@@ -1,0 +1,66 @@
+"""Element quality: radius-edge ratio, dihedral angles, volumes."""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["tet_volumes", "radius_edge_ratio", "dihedral_angles", "statistics", "quality_summary"]
+
+_EDGES = np.array([[0, 1], [0, 2], [0, 3], [1, 2], [1, 3], [2, 3]])
+
+
+def tet_volumes(points: np.ndarray, tets: np.ndarray) -> np.ndarray:
+    """Signed volumes of (m, 4) tetrahedra, shape (m,); positive for TetGen's orientation."""
+    a, b, c, d = (points[tets[:, k]] for k in range(4))
+    return np.einsum("ij,ij->i", np.cross(b - a, c - a), d - a) / 6.0
+
+
+def radius_edge_ratio(points: np.ndarray, tets: np.ndarray) -> np.ndarray:
+    """Circumradius over shortest edge of each (m, 4) tetrahedron, shape (m,).
+
+    ``sqrt(6) / 4 ~ 0.612`` for the regular tetrahedron; larger is worse.
+    """
+    p = points[tets]
+    a = p[:, 1:] - p[:, :1]  # (m, 3, 3) edge vectors from vertex 0
+    rhs = 0.5 * np.einsum("mij,mij->mi", a, a)
+    det = np.linalg.det(a)
+    ok = np.abs(det) > 0
+    center = np.full((len(tets), 3), np.nan)
+    center[ok] = np.linalg.solve(a[ok], rhs[ok][..., None])[..., 0]
+    radius = np.linalg.norm(center, axis=1)
+    lengths = np.linalg.norm(p[:, _EDGES[:, 1]] - p[:, _EDGES[:, 0]], axis=2)
+    out = radius / lengths.min(axis=1)
+    out[~ok] = np.inf
+    return out
+
+
+def dihedral_angles(points: np.ndarray, tets: np.ndarray) -> np.ndarray:
+    """The six interior dihedral angles of each tetrahedron, in degrees, shape (m, 6)."""
+    p = points[tets]
+    faces = np.array([[1, 2, 3], [0, 3, 2], [0, 1, 3], [0, 2, 1]])  # face k is opposite vertex k
+    normals = np.cross(p[:, faces[:, 1]] - p[:, faces[:, 0]], p[:, faces[:, 2]] - p[:, faces[:, 0]])
+    normals /= np.maximum(np.linalg.norm(normals, axis=2, keepdims=True), 1e-300)
+    # The edge (i, j) lies between the two faces opposite the other two vertices.
+    other = np.array([[2, 3], [1, 3], [1, 2], [0, 3], [0, 2], [0, 1]])
+    cos = -np.einsum("mkj,mkj->mk", normals[:, other[:, 0]], normals[:, other[:, 1]])
+    return np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
+
+
+def statistics(values: np.ndarray) -> dict[str, float]:
+    """min, mean, p99 and max of an array."""
+    values = np.asarray(values, dtype=float).ravel()
+    if values.size == 0:
+        return {"min": float("nan"), "mean": float("nan"), "p99": float("nan"), "max": float("nan")}
+    return {"min": float(values.min()), "mean": float(values.mean()),
+            "p99": float(np.percentile(values, 99)), "max": float(values.max())}
+
+
+def quality_summary(points: np.ndarray, tets: np.ndarray) -> dict[str, dict[str, float]]:
+    """Quality statistics of a tetrahedral mesh, as stored in summary.json."""
+    dihedral = dihedral_angles(points, tets)
+    return {
+        "radius_edge_ratio": statistics(radius_edge_ratio(points, tets)),
+        "min_dihedral_deg": statistics(dihedral.min(axis=1)),
+        "max_dihedral_deg": statistics(dihedral.max(axis=1)),
+        "volume": statistics(tet_volumes(points, tets)),
+    }

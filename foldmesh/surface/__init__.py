@@ -1,0 +1,12 @@
+"""Stage 4: a surface from its boundary and constraints.
+
+Height fields over a parameter plane are fitted to the data
+(:mod:`foldmesh.surface.interpolate`) and constrained Delaunay triangulations
+are made in the plane and lifted back (:mod:`foldmesh.surface.triangulate`).
+"""
+
+from foldmesh.surface.interpolate import HeightField, fit_height, merge_duplicates
+from foldmesh.surface.sheet import BOX_FACE_NAMES, Sheet, box_face_sheets
+from foldmesh.surface.triangulate import grid_mesh, triangulate
+
+__all__ = ["HeightField", "fit_height", "merge_duplicates", "triangulate", "grid_mesh", "Sheet", "box_face_sheets", "BOX_FACE_NAMES"]

@@ -1,0 +1,180 @@
+"""Height fields ``w(u, v)`` fitted to scattered data: thin-plate spline or IDW."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from scipy.interpolate import RBFInterpolator
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
+
+from foldmesh.errors import SurfaceError
+
+__all__ = ["HeightField", "fit_height", "merge_duplicates"]
+
+#: Up to this many points a thin-plate spline is solved globally; above, each
+#: evaluation uses its nearest ``LOCAL_NEIGHBORS`` data points.
+GLOBAL_LIMIT = 2000
+LOCAL_NEIGHBORS = 32
+IDW_NEIGHBORS = 8
+
+
+def merge_duplicates(uv: np.ndarray, w: np.ndarray, *, radius: float) -> tuple[np.ndarray, np.ndarray, dict]:
+    """Merge points closer than ``radius`` in the parameter plane.
+
+    Real clouds hold exact and near duplicates, often with the same ``(x, y)``
+    and different ``z`` (two surveys, picks on two traces).  A thin-plate
+    spline through both is singular or oscillates; each cluster becomes one
+    point at its mean.
+
+    Parameters
+    ----------
+    uv : (n, 2) float
+    w : (n,) float
+    radius : float
+        Points within this distance (transitively) form one cluster.
+
+    Returns
+    -------
+    uv, w : (k, 2), (k,) float
+    info : dict
+        ``merged`` (points removed) and ``max_spread`` (largest range of ``w``
+        within one cluster).
+    """
+    pairs = cKDTree(uv).query_pairs(radius, output_type="ndarray") if radius > 0 else np.zeros((0, 2), int)
+    if len(pairs) == 0:
+        return uv, w, {"merged": 0, "max_spread": 0.0}
+    n = len(uv)
+    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
+    _, labels = connected_components(graph, directed=False)
+    counts = np.bincount(labels)
+    uv_m = np.column_stack([np.bincount(labels, uv[:, k]) for k in range(2)]) / counts[:, None]
+    w_m = np.bincount(labels, w) / counts
+    w_max = np.full(len(counts), -np.inf)
+    w_min = np.full(len(counts), np.inf)
+    np.maximum.at(w_max, labels, w)
+    np.minimum.at(w_min, labels, w)
+    return uv_m, w_m, {"merged": int(n - len(counts)), "max_spread": float(np.max(w_max - w_min))}
+
+
+@dataclass(frozen=True)
+class HeightField:
+    """A fitted height field over a parameter plane; call it with (m, 2) points."""
+
+    method: str
+    center: np.ndarray
+    scale: float
+    spacing: float
+    _local: object
+    _global: object
+    _tree: cKDTree
+
+    def __call__(self, uv: np.ndarray) -> np.ndarray:
+        """Heights at (m, 2) parameter points, shape (m,)."""
+        q = (np.asarray(uv, dtype=float) - self.center) / self.scale
+        if self._local is None:
+            return self._global(q) * self.scale
+        out = self._local(q)
+        if self._global is not None:
+            # Far from the data, blend into a global spline on a thinned cloud so
+            # that the extension is smooth instead of following whichever local
+            # neighbour set happens to be nearest.
+            d, _ = self._tree.query(q)
+            s = self.spacing / self.scale
+            t = np.clip((d - 2 * s) / (6 * s), 0.0, 1.0)
+            beta = t * t * (3 - 2 * t)
+            far = beta > 0
+            if np.any(far):
+                out[far] = (1 - beta[far]) * out[far] + beta[far] * self._global(q[far])
+        return out * self.scale
+
+    def distance_to_data(self, uv: np.ndarray) -> np.ndarray:
+        """Distance in the plane from each (m, 2) point to the nearest data point, shape (m,)."""
+        d, _ = self._tree.query((np.asarray(uv, dtype=float) - self.center) / self.scale)
+        return d * self.scale
+
+
+def fit_height(
+    uv: np.ndarray,
+    w: np.ndarray,
+    *,
+    method: Literal["tps", "idw"] = "tps",
+    smoothing: float = 0.0,
+    name: str = "surface",
+) -> HeightField:
+    """Fit a height field to scattered data.
+
+    Parameters
+    ----------
+    uv : (n, 2) float
+        Parameter coordinates of the data, without duplicates (see
+        :func:`merge_duplicates`).
+    w : (n,) float
+        Heights above the parameter plane.
+    method : {"tps", "idw"}
+        Thin-plate spline (global up to ``GLOBAL_LIMIT`` points, neighbour
+        limited above, with a smooth global far field) or inverse distance
+        weighting of the nearest ``IDW_NEIGHBORS`` points.
+    smoothing : float
+        Thin-plate spline smoothing in coordinates scaled to the unit size of
+        the data; 0 interpolates exactly.
+    name : str
+        Surface name for messages.
+    """
+    if method not in ("tps", "idw"):
+        raise SurfaceError(f"surface {name!r}: interpolation {method!r} is not one of ['tps', 'idw']")
+    uv = np.asarray(uv, dtype=float)
+    w = np.asarray(w, dtype=float)
+    if len(uv) < 3:
+        raise SurfaceError(f"surface {name!r}: {len(uv)} distinct points after merging duplicates; "
+                           "at least 3 non-collinear points are needed")
+    center = uv.mean(axis=0)
+    scale = float(np.ptp(uv, axis=0).max()) or 1.0
+    q = (uv - center) / scale
+    if np.linalg.matrix_rank(np.column_stack([q, np.ones(len(q))]), tol=1e-9) < 3:
+        raise SurfaceError(f"surface {name!r}: its {len(uv)} points are collinear in the parameter plane; "
+                           "a surface needs points spread in two directions")
+    tree = cKDTree(q)
+    spacing = float(np.median(tree.query(q, k=2)[0][:, 1])) * scale
+    wn = w / scale
+    if method == "idw":
+        local = _idw(q, wn, tree)
+        glob = None
+    elif len(q) <= GLOBAL_LIMIT:
+        local = None
+        glob = RBFInterpolator(q, wn, kernel="thin_plate_spline", smoothing=smoothing)
+    else:
+        local = RBFInterpolator(q, wn, kernel="thin_plate_spline", smoothing=smoothing, neighbors=LOCAL_NEIGHBORS)
+        qt, wt = _thin(q, wn, GLOBAL_LIMIT // 2)
+        glob = RBFInterpolator(qt, wt, kernel="thin_plate_spline", smoothing=max(smoothing, 1e-6))
+    return HeightField(method, center, scale, spacing, local, glob, tree)
+
+
+def _idw(q: np.ndarray, wn: np.ndarray, tree: cKDTree):
+    k = min(IDW_NEIGHBORS, len(q))
+
+    def evaluate(x: np.ndarray) -> np.ndarray:
+        d, i = tree.query(x, k=k)
+        exact = d[:, 0] <= 1e-12
+        weight = 1.0 / np.maximum(d, 1e-12) ** 2
+        out = np.sum(weight * wn[i], axis=1) / np.sum(weight, axis=1)
+        out[exact] = wn[i[exact, 0]]
+        return out
+
+    return evaluate
+
+
+def _thin(q: np.ndarray, wn: np.ndarray, target: int) -> tuple[np.ndarray, np.ndarray]:
+    """Average the data in square bins so that about ``target`` points remain."""
+    lo, hi = q.min(axis=0), q.max(axis=0)
+    area = float(np.prod(np.maximum(hi - lo, 1e-12)))
+    cell = np.sqrt(area / target)
+    keys = np.floor((q - lo) / cell).astype(np.int64)
+    _, labels = np.unique(keys, axis=0, return_inverse=True)
+    labels = labels.ravel()
+    counts = np.bincount(labels)
+    qt = np.column_stack([np.bincount(labels, q[:, k]) for k in range(2)]) / counts[:, None]
+    return qt, np.bincount(labels, wn) / counts

@@ -1,0 +1,85 @@
+"""A sheet: one surface as a height field over its parameter plane."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from foldmesh.datatypes import PlaneFrame
+from foldmesh.surface.interpolate import HeightField
+from foldmesh.surface.triangulate import grid_mesh
+
+__all__ = ["Sheet", "box_face_sheets", "BOX_FACE_NAMES"]
+
+BOX_FACE_NAMES = ("domain_xmin", "domain_xmax", "domain_ymin", "domain_ymax", "domain_zmin", "domain_zmax")
+
+
+@dataclass(frozen=True)
+class Sheet:
+    """A surface to be meshed.
+
+    Parameters
+    ----------
+    name : str
+    marker : int
+        Facet marker of its triangles.
+    role : str
+        ``horizon``, ``fault`` or ``boundary``.
+    frame : PlaneFrame
+        Its parameter plane.
+    height : HeightField or None
+        Height above the plane; ``None`` for a planar sheet.
+    length : float
+        Target edge length.
+    """
+
+    name: str
+    marker: int
+    role: str
+    frame: PlaneFrame
+    height: HeightField | None
+    length: float
+
+    def to_uv(self, points: np.ndarray) -> np.ndarray:
+        """(n, 3) model points -> (n, 2) parameter coordinates."""
+        return self.frame.to_local(points)[:, :2]
+
+    def lift(self, uv: np.ndarray) -> np.ndarray:
+        """(n, 2) parameter points -> (n, 3) points on the surface."""
+        uv = np.asarray(uv, dtype=float)
+        w = self.height(uv) if self.height is not None else np.zeros(len(uv))
+        return self.frame.to_model(np.column_stack([uv, w]))
+
+    def working_mesh(self, corners: np.ndarray, spacing: float) -> tuple[np.ndarray, np.ndarray]:
+        """A grid mesh of the sheet covering the projection of ``corners`` (k, 3).
+
+        Planar sheets need only two triangles, curved ones a grid of ``spacing``.
+        """
+        uv = self.to_uv(corners)
+        lower, upper = uv.min(axis=0), uv.max(axis=0)
+        step = spacing if self.height is not None else float(np.max(upper - lower))
+        grid_uv, triangles = grid_mesh(lower, upper, step)
+        return self.lift(grid_uv), triangles
+
+
+def box_face_sheets(lower, upper, *, first_marker: int, length: float) -> list[Sheet]:
+    """The six faces of a box as planar sheets, normals pointing outwards.
+
+    Order and names follow :data:`BOX_FACE_NAMES`.
+    """
+    lower, upper = np.asarray(lower, float), np.asarray(upper, float)
+    center = 0.5 * (lower + upper)
+    sheets = []
+    for k, name in enumerate(BOX_FACE_NAMES):
+        axis, side = divmod(k, 2)
+        normal = np.zeros(3)
+        normal[axis] = 1.0 if side else -1.0
+        origin = center.copy()
+        origin[axis] = upper[axis] if side else lower[axis]
+        e1 = np.zeros(3)
+        e1[(axis + 1) % 3] = 1.0
+        e2 = np.cross(normal, e1)
+        frame = PlaneFrame(origin, np.vstack([e1, e2, normal]))
+        sheets.append(Sheet(name, first_marker + k, "boundary", frame, None, length))
+    return sheets

@@ -1,0 +1,114 @@
+"""Constrained Delaunay triangulation in a parameter plane (Shewchuk's Triangle)."""
+
+from __future__ import annotations
+
+import numpy as np
+import triangle
+
+from foldmesh.errors import SurfaceError
+
+__all__ = ["triangulate", "grid_mesh", "max_area_for"]
+
+
+def max_area_for(length: float) -> float:
+    """Area of an equilateral triangle of side ``length``: Triangle's area bound for a target edge length."""
+    return np.sqrt(3.0) / 4.0 * length**2
+
+
+def triangulate(
+    points: np.ndarray,
+    segments: np.ndarray,
+    *,
+    length: float,
+    min_angle: float = 25.0,
+    name: str = "surface",
+) -> tuple[np.ndarray, np.ndarray]:
+    """Quality conforming triangulation of a planar straight-line graph.
+
+    Input vertices keep their positions and indices (they are the first
+    ``len(points)`` output vertices) and no segment is split (Triangle's ``Y``
+    switch), so that two surfaces sharing a polyline share its edges exactly.
+
+    Parameters
+    ----------
+    points : (n, 2) float
+        Vertices, without duplicates.
+    segments : (s, 2) int
+        Constrained edges; the outermost closed chain bounds the domain.
+    length : float
+        Target edge length; the maximum triangle area follows from it.
+    min_angle : float
+        Minimum angle in degrees for the quality refinement.
+    name : str
+        Surface name for messages.
+
+    Returns
+    -------
+    uv : (m, 2) float
+        ``uv[:n]`` equals ``points``; later rows are Steiner points.
+    triangles : (t, 3) int
+        Counter-clockwise triangles.
+
+    Raises
+    ------
+    SurfaceError
+        If Triangle had to split a constraint, which happens when two
+        constraints cross away from a shared vertex.
+    """
+    points = np.ascontiguousarray(points, dtype=float)
+    segments = np.ascontiguousarray(segments, dtype=np.int32)
+    center = points.mean(axis=0)
+    # Triangle works in doubles: centring keeps UTM-size coordinates exact enough.
+    switches = f"pq{min_angle:.6g}a{max_area_for(length):.17g}YYQ"
+    result = triangle.triangulate({"vertices": points - center, "segments": segments}, switches)
+    uv = result["vertices"] + center
+    uv[: len(points)] = points
+    tris = np.asarray(result["triangles"], dtype=np.int64)
+    _check_segments(segments, tris, len(points), uv, name)
+    return uv, tris
+
+
+def _check_segments(segments: np.ndarray, tris: np.ndarray, n_input: int, uv: np.ndarray, name: str) -> None:
+    edges = np.sort(np.vstack([tris[:, [0, 1]], tris[:, [1, 2]], tris[:, [2, 0]]]), axis=1)
+    n = max(int(tris.max(initial=0)) + 1, n_input)
+    have = np.unique(edges[:, 0] * n + edges[:, 1])
+    want = np.sort(segments.astype(np.int64), axis=1)
+    missing = ~np.isin(want[:, 0] * n + want[:, 1], have)
+    if np.any(missing):
+        where = uv[want[missing][0]].mean(axis=0)
+        raise SurfaceError(
+            f"surface {name!r}: {int(missing.sum())} constraint edge(s) could not be kept "
+            f"(first near parameter point {where.round(3).tolist()}); two constraint lines cross or touch "
+            "there without a shared vertex — refine_length may be too coarse for lines this close"
+        )
+
+
+def grid_mesh(lower: np.ndarray, upper: np.ndarray, spacing: float) -> tuple[np.ndarray, np.ndarray]:
+    """A regular triangle grid covering a rectangle.
+
+    Parameters
+    ----------
+    lower, upper : (2,) float
+        Corners of the rectangle.
+    spacing : float
+        Target cell size.
+
+    Returns
+    -------
+    uv : (n, 2) float
+    triangles : (m, 3) int
+    """
+    nu = max(int(np.ceil((upper[0] - lower[0]) / spacing)), 1)
+    nv = max(int(np.ceil((upper[1] - lower[1]) / spacing)), 1)
+    u = np.linspace(lower[0], upper[0], nu + 1)
+    v = np.linspace(lower[1], upper[1], nv + 1)
+    uu, vv = np.meshgrid(u, v, indexing="ij")
+    uv = np.column_stack([uu.ravel(), vv.ravel()])
+    i, j = np.meshgrid(np.arange(nu), np.arange(nv), indexing="ij")
+    a = (i * (nv + 1) + j).ravel()
+    b, c, d = a + (nv + 1), a + (nv + 2), a + 1
+    # Alternate the diagonal so the grid has no preferred direction.
+    flip = ((i + j) % 2 == 1).ravel()
+    t1 = np.where(flip[:, None], np.column_stack([a, b, d]), np.column_stack([a, b, c]))
+    t2 = np.where(flip[:, None], np.column_stack([b, c, d]), np.column_stack([a, c, d]))
+    return uv, np.vstack([t1, t2])

@@ -1,0 +1,42 @@
+"""Runs TetGen in a child process: TetGen aborts the process on some bad PLCs.
+
+Used as ``python -m foldmesh.volume._tetgen_worker IN.npz OUT.npz``; it
+imports nothing of foldmesh beyond this module.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+
+
+def run(vertices: np.ndarray, triangles: np.ndarray, markers: np.ndarray, switches: str) -> dict:
+    """Tetrahedralize a triangle PLC with tetgenpy; returns plain arrays."""
+    import tetgenpy
+
+    plc = tetgenpy.PLC()
+    plc.add_points(vertices)
+    for marker in np.unique(markers):
+        plc.add_facets(triangles[markers == marker].tolist(), facet_id=int(marker))
+    out = tetgenpy.tetrahedralize(switches, plc.to_tetgenio())
+    return {
+        "points": np.asarray(out.points(), dtype=float),
+        "tets": np.asarray(out.tetrahedra(), dtype=np.int64),
+        "attributes": np.asarray(out.tetrahedronattributes(), dtype=float).reshape(-1),
+        "faces": np.asarray(out.trifaces(), dtype=np.int64),
+        "face_markers": np.asarray(out.trifacemarkers(), dtype=np.int64).reshape(-1),
+        "face_tets": np.asarray(out.face2tets(), dtype=np.int64),
+    }
+
+
+def main(argv: list[str]) -> int:
+    source, target = argv
+    with np.load(source) as data:
+        result = run(data["vertices"], data["triangles"], data["markers"], str(data["switches"]))
+    np.savez(target, **result)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

@@ -1,0 +1,116 @@
+"""Compartments of a tetrahedral mesh and their materials."""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+
+from foldmesh.errors import ModelError
+
+__all__ = ["locate_points", "assign_materials"]
+
+log = logging.getLogger(__name__)
+
+
+def locate_points(points: np.ndarray, tets: np.ndarray, queries: np.ndarray, *, tol: float = 1e-12) -> np.ndarray:
+    """Index of a tetrahedron containing each query point, or -1.
+
+    Parameters
+    ----------
+    points : (n, 3) float
+    tets : (m, 4) int
+    queries : (q, 3) float
+    tol : float
+        Relative barycentric tolerance, so points on a face still count.
+
+    Returns
+    -------
+    (q,) int
+    """
+    a = points[tets[:, 0]]
+    # Barycentric coordinates from the inverse of the edge matrix of each tet.
+    edges = np.stack([points[tets[:, k]] - a for k in (1, 2, 3)], axis=2)
+    det = np.linalg.det(edges)
+    good = np.abs(det) > 0
+    inv = np.zeros_like(edges)
+    inv[good] = np.linalg.inv(edges[good])
+    out = np.full(len(queries), -1, dtype=np.int64)
+    for k, q in enumerate(np.asarray(queries, dtype=float)):
+        lam = np.einsum("mij,mj->mi", inv, q - a)
+        bary = np.column_stack([1 - lam.sum(axis=1), lam])
+        inside = np.flatnonzero(good & np.all(bary >= -tol, axis=1))
+        if len(inside):
+            out[k] = inside[np.argmax(bary[inside].min(axis=1))]
+    return out
+
+
+def assign_materials(
+    points: np.ndarray,
+    tets: np.ndarray,
+    compartments: np.ndarray,
+    units,
+    *,
+    neighbours: dict[int, list[str]],
+) -> tuple[np.ndarray, list[dict], list[str]]:
+    """Give every compartment a material.
+
+    Parameters
+    ----------
+    points : (n, 3) float
+    tets : (m, 4) int
+    compartments : (m,) int
+        Compartment of each tetrahedron.
+    units : sequence of UnitSpec
+        Units with their material ids and seed points.
+    neighbours : dict
+        Names of the surfaces bounding each compartment, for naming unseeded ones.
+
+    Returns
+    -------
+    material_ids : (m,) int
+    materials : list of dict
+        ``material_id``, ``name``, ``compartments``, ``seeded``.
+    warnings : list of str
+    """
+    labels = np.unique(compartments)
+    owner: dict[int, tuple[str, int]] = {}
+    for unit in units:
+        if not unit.seeds:
+            continue
+        found = locate_points(points, tets, np.asarray(unit.seeds, dtype=float))
+        for seed, tet in zip(unit.seeds, found):
+            if tet < 0:
+                raise ModelError(f"unit {unit.name!r}: seed {list(seed)} lies outside the meshed domain; "
+                                 "move it inside the unit it names")
+            comp = int(compartments[tet])
+            if comp in owner and owner[comp][0] != unit.name:
+                raise ModelError(f"units {owner[comp][0]!r} and {unit.name!r} have seeds in the same compartment "
+                                 f"(seed {list(seed)}); move one seed across the surface that separates them")
+            owner[comp] = (unit.name, unit.material_id)
+    materials: dict[int, dict] = {}
+    for unit in units:
+        comps = sorted(c for c, (name, _) in owner.items() if name == unit.name)
+        if comps:
+            materials[unit.material_id] = {"material_id": unit.material_id, "name": unit.name,
+                                           "compartments": comps, "seeded": True}
+        else:
+            log.warning("unit %r has no seed inside the mesh; it gets no tetrahedra", unit.name)
+    next_id = max([u.material_id for u in units], default=-1) + 1
+    warnings = []
+    comp_material = {}
+    for comp in labels.tolist():
+        if comp in owner:
+            comp_material[comp] = owner[comp][1]
+            continue
+        name = f"unit_{next_id} (bounded by {', '.join(neighbours.get(comp, []))})"
+        materials[next_id] = {"material_id": next_id, "name": name, "compartments": [comp], "seeded": False}
+        comp_material[comp] = next_id
+        if units:
+            warnings.append(f"compartment {comp} is reached by no unit seed; it gets material {next_id}: {name}")
+        next_id += 1
+    lookup = np.vectorize(comp_material.get, otypes=[np.int64])
+    material_ids = lookup(compartments) if len(compartments) else np.zeros(0, np.int64)
+    for w in warnings:
+        log.warning(w)
+    return material_ids, sorted(materials.values(), key=lambda m: m["material_id"]), warnings
