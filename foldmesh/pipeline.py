@@ -123,7 +123,7 @@ def mesh(model: Model, *, progress: Progress | None = None, isolate: bool = True
         meshes = [s.working_mesh(corners, 0.5 * s.length) for s in sheets]
         bounds = np.array([[v.min(axis=0), v.max(axis=0)] for v, _ in meshes])
         lines = plc.intersection_lines(meshes, bounds, clip_lower=clip_lower, clip_upper=clip_upper,
-                                       tol=tol.intersect_distance)
+                                       tol=tol.intersect_distance, quantize=tol.quantize)
         _check_horizon_crossings(lines, sheets, box, tol)
         lines, triple = plc.insert_triple_points(lines, [s.to_uv for s in sheets], tol=tol.snap_distance)
         lines = plc.resample_lines(lines, [min(sheets[a].length, sheets[b].length) for a, b in (l.pair for l in lines)])
@@ -131,7 +131,7 @@ def mesh(model: Model, *, progress: Progress | None = None, isolate: bool = True
         outline_corners = _grown_corners(box, 2 * margin)
         pieces, per_surface = [], []
         for k, sheet in enumerate(sheets):
-            vertices, triangles = _remesh(sheet, k, lines, outline_corners, model.mesh.min_angle)
+            vertices, triangles = _remesh(sheet, k, lines, outline_corners, model.mesh.min_angle, tol)
             keep = _inside(vertices, triangles, box, tol)
             pieces.append((vertices, triangles[keep], sheet.marker))
     with timer.stage("assemble", "welding and checking the PLC"):
@@ -141,7 +141,8 @@ def mesh(model: Model, *, progress: Progress | None = None, isolate: bool = True
     max_volume = model.mesh.max_volume or model.mesh.refine_length**3 * np.sqrt(2) / 12
     with timer.stage("volume", f"TetGen on {len(complex_.triangles)} triangles"):
         tg = volume.tetrahedralize(complex_, max_radius_edge=model.mesh.max_radius_edge, max_volume=max_volume,
-                                   preserve_surfaces=model.mesh.preserve_surfaces, isolate=isolate)
+                                   preserve_surfaces=model.mesh.preserve_surfaces, isolate=isolate,
+                                   snap=tol.quantize)
     with timer.stage("regions", "finding compartments and materials"):
         points, tets = tg["points"], tg["tets"]
         compartments = np.round(tg["attributes"]).astype(np.int64)
@@ -228,10 +229,11 @@ def _check_horizon_crossings(lines, sheets, box, tol: Tolerance) -> None:
 # --- conform ---------------------------------------------------------------------------------
 
 
-def _remesh(sheet, index: int, lines, outline_corners: np.ndarray, min_angle: float):
+def _remesh(sheet, index: int, lines, outline_corners: np.ndarray, min_angle: float, tol: Tolerance):
     outline = plc.outline_polygon(sheet.to_uv(outline_corners), sheet.length)
     uv, xyz, segments = plc.surface_constraints(lines, index, sheet.to_uv, outline)
-    tri_uv, triangles = surface.triangulate(uv, segments, length=sheet.length, min_angle=min_angle, name=sheet.name)
+    tri_uv, triangles = surface.triangulate(uv, segments, length=sheet.length, min_angle=min_angle,
+                                            snap=tol.quantize, name=sheet.name)
     vertices = sheet.lift(tri_uv)
     fixed = np.all(np.isfinite(xyz), axis=1)
     vertices[: len(xyz)][fixed] = xyz[fixed]

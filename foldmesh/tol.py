@@ -31,6 +31,9 @@ class Tolerance:
         are merged.
     area : float
         Relative area (to ``scale**2``) below which a triangle is degenerate.
+    grid : float
+        Relative spacing of the grid that local coordinates are snapped to
+        before Triangle and TetGen see them (see :meth:`snap`).
     """
 
     scale: float
@@ -38,6 +41,7 @@ class Tolerance:
     intersect: float = 1e-10
     snap: float = 1e-6
     area: float = 1e-14
+    grid: float = 1e-7
 
     def __post_init__(self) -> None:
         if not np.isfinite(self.scale) or self.scale <= 0:
@@ -69,3 +73,19 @@ class Tolerance:
     def min_area(self) -> float:
         """Absolute area under which a triangle counts as degenerate."""
         return self.area * self.scale**2
+
+    @property
+    def quantum(self) -> float:
+        """Absolute snapping grid: a power of two near ``grid * scale``."""
+        return float(2.0 ** np.floor(np.log2(self.grid * self.scale)))
+
+    def quantize(self, local: np.ndarray) -> np.ndarray:
+        """Round coordinates relative to a local origin onto the :attr:`quantum` grid.
+
+        Triangle and TetGen break ties between cocircular points by the last
+        bits of the input; the same model translated to UTM coordinates differs
+        exactly there.  Snapping local coordinates to a scale-relative grid makes
+        both runs see identical input, so a translated model gives the same mesh.
+        """
+        q = self.quantum
+        return np.round(np.asarray(local, dtype=float) / q) * q

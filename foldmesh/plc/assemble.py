@@ -9,7 +9,27 @@ from scipy.spatial import cKDTree
 
 from foldmesh.datatypes import PLC
 
-__all__ = ["weld", "edge_incidence"]
+__all__ = ["weld", "edge_incidence", "unique_rows"]
+
+
+def unique_rows(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Exactly equal rows merged, in the order of their first appearance.
+
+    Sorting by raw coordinates would order near-ties differently once the
+    model is translated, and Triangle's and TetGen's results depend on the
+    order of their input: first appearance keeps them translation invariant.
+
+    Returns
+    -------
+    unique : (k, d) array
+    inverse : (n,) int
+        ``unique[inverse] == points``.
+    """
+    _, first, inverse = np.unique(points, axis=0, return_index=True, return_inverse=True)
+    order = np.argsort(first)
+    rank = np.empty_like(order)
+    rank[order] = np.arange(len(order))
+    return points[first[order]], rank[inverse.ravel()]
 
 
 def weld(pieces, *, tol: float) -> PLC:
@@ -36,8 +56,8 @@ def weld(pieces, *, tol: float) -> PLC:
     triangles = np.vstack(tris)
     markers = np.concatenate(marks)
     # Exact duplicates first (shared polyline nodes), then a tolerance weld for rounding.
-    vertices, inverse = np.unique(vertices, axis=0, return_inverse=True)
-    triangles = inverse.ravel()[triangles]
+    vertices, inverse = unique_rows(vertices)
+    triangles = inverse[triangles]
     pairs = cKDTree(vertices).query_pairs(tol, output_type="ndarray")
     if len(pairs):
         n = len(vertices)

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from foldmesh.plc.assemble import unique_rows
+
 __all__ = ["surface_constraints", "outline_polygon", "inside_box"]
 
 
@@ -64,8 +66,7 @@ def surface_constraints(lines, surface: int, to_uv, outline_uv: np.ndarray):
         offset += n
     xyz = np.vstack(blocks) if blocks else np.zeros((0, 3))
     # Lines meet at triple points with identical coordinates: one vertex each.
-    xyz, inverse = np.unique(xyz, axis=0, return_inverse=True)
-    inverse = inverse.ravel()
+    xyz, inverse = unique_rows(xyz)
     segments = inverse[np.vstack(seg_blocks)] if seg_blocks else np.zeros((0, 2), np.int64)
     segments = np.unique(np.sort(segments, axis=1), axis=0)
     segments = segments[segments[:, 0] != segments[:, 1]]

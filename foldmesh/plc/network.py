@@ -41,7 +41,7 @@ class Line:
             self.fixed = np.array([0, len(self.points) - 1], dtype=np.int64)
 
 
-def intersection_lines(meshes, boxes, *, clip_lower, clip_upper, tol: float) -> list[Line]:
+def intersection_lines(meshes, boxes, *, clip_lower, clip_upper, tol: float, quantize=None) -> list[Line]:
     """Intersect every pair of working meshes.
 
     Parameters
@@ -54,6 +54,10 @@ def intersection_lines(meshes, boxes, *, clip_lower, clip_upper, tol: float) -> 
         node outside it, so lines reach past the box).
     tol : float
         Absolute length tolerance of the kernel.
+    quantize : callable, optional
+        Snaps coordinates relative to ``clip_lower`` to a scale-relative grid;
+        used to give every line a canonical start and direction, so that a
+        translated model yields the same lines in the same order.
 
     Returns
     -------
@@ -67,10 +71,26 @@ def intersection_lines(meshes, boxes, *, clip_lower, clip_upper, tol: float) -> 
             segments, _ = intersect_meshes(*meshes[i], *meshes[j], tol=tol)
             if len(segments) == 0:
                 continue
-            for points, closed in chain_segments(segments, tol=tol):
-                for piece, piece_closed in _clip(points, closed, clip_lower, clip_upper):
-                    lines.append(Line((i, j), piece, piece_closed))
+            pieces = [piece for points, closed in chain_segments(segments, tol=tol)
+                      for piece in _clip(points, closed, clip_lower, clip_upper)]
+            keyed = [_canonical(points, closed, clip_lower, quantize) for points, closed in pieces]
+            keyed.sort(key=lambda item: item[0])
+            lines.extend(Line((i, j), points, closed) for _, points, closed in keyed)
     return lines
+
+
+def _canonical(points: np.ndarray, closed: bool, origin, quantize):
+    """Start and direction of a line fixed by its snapped coordinates, not by the last bits."""
+    snapped = quantize(points - origin) if quantize is not None else points - origin
+    keys = [tuple(row) for row in snapped.tolist()]
+    if closed:
+        start = min(range(len(keys)), key=keys.__getitem__)
+        points, keys = np.roll(points, -start, axis=0), keys[start:] + keys[:start]
+        if len(keys) > 2 and keys[-1] < keys[1]:
+            points, keys = np.vstack([points[:1], points[1:][::-1]]), keys[:1] + keys[1:][::-1]
+    elif keys[-1] < keys[0]:
+        points, keys = points[::-1].copy(), keys[::-1]
+    return keys[0], points, closed
 
 
 def _clip(points: np.ndarray, closed: bool, lower, upper):

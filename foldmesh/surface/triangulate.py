@@ -21,6 +21,7 @@ def triangulate(
     *,
     length: float,
     min_angle: float = 25.0,
+    snap=None,
     name: str = "surface",
 ) -> tuple[np.ndarray, np.ndarray]:
     """Quality conforming triangulation of a planar straight-line graph.
@@ -39,6 +40,10 @@ def triangulate(
         Target edge length; the maximum triangle area follows from it.
     min_angle : float
         Minimum angle in degrees for the quality refinement.
+    snap : callable, optional
+        Rounds local coordinates onto a scale-relative grid
+        (:meth:`foldmesh.tol.Tolerance.quantize`) so that translated input gives
+        the same triangulation.
     name : str
         Surface name for messages.
 
@@ -57,11 +62,12 @@ def triangulate(
     """
     points = np.ascontiguousarray(points, dtype=float)
     segments = np.ascontiguousarray(segments, dtype=np.int32)
-    center = points.mean(axis=0)
-    # Triangle works in doubles: centring keeps UTM-size coordinates exact enough.
+    # Parameter coordinates are local to the surface's frame already; snapping
+    # them removes the last-bit noise that a translation of the model adds.
+    local = snap(points) if snap is not None else points
     switches = f"pq{min_angle:.6g}a{max_area_for(length):.17g}YYQ"
-    result = triangle.triangulate({"vertices": points - center, "segments": segments}, switches)
-    uv = result["vertices"] + center
+    result = triangle.triangulate({"vertices": local, "segments": segments}, switches)
+    uv = np.array(result["vertices"], dtype=float)
     uv[: len(points)] = points
     tris = np.asarray(result["triangles"], dtype=np.int64)
     _check_segments(segments, tris, len(points), uv, name)

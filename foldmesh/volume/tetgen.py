@@ -37,6 +37,7 @@ def tetrahedralize(
     max_volume: float | None = None,
     preserve_surfaces: bool = True,
     isolate: bool = True,
+    snap=None,
 ) -> dict[str, np.ndarray]:
     """Mesh a checked PLC with TetGen.
 
@@ -53,6 +54,10 @@ def tetrahedralize(
     isolate : bool
         Run TetGen in a child process so that an abort inside it becomes a
         :class:`MeshingError` instead of killing the caller.
+    snap : callable, optional
+        Rounds centred coordinates onto a scale-relative grid
+        (:meth:`foldmesh.tol.Tolerance.quantize`), so that a translated model gives
+        the same mesh.
 
     Returns
     -------
@@ -66,7 +71,8 @@ def tetrahedralize(
     # Centre the model: TetGen's predicates are exact, but its tolerances and
     # Steiner point positions are not, and UTM offsets waste digits.
     center = 0.5 * (plc.vertices.min(axis=0) + plc.vertices.max(axis=0))
-    args = (plc.vertices - center, plc.triangles, plc.markers, switches)
+    local = plc.vertices - center
+    args = (snap(local) if snap is not None else local, plc.triangles, plc.markers, switches)
     log.info("TetGen %s on %d vertices, %d triangles", switches, len(plc.vertices), len(plc.triangles))
     result = _run_isolated(*args) if isolate else _tetgen_worker.run(*args)
     if len(result["tets"]) == 0:

@@ -1,0 +1,63 @@
+#!/usr/bin/env bash
+# Set up foldmesh in ./.venv (and the system library Open3D needs), then run
+#   ./run.sh demo [foldmesh demo options]   mesh the embedded demo into out/demo/
+#   ./run.sh test [pytest options]          run the test suite
+#   ./run.sh bench                          run the benchmarks
+#   ./run.sh setup                          only set up
+set -euo pipefail
+cd "$(dirname "$0")"
+
+PYTHON=${PYTHON:-python3}
+VENV=.venv
+
+need_python() {
+  if ! "$PYTHON" -c 'import sys; sys.exit(sys.version_info < (3, 11))' 2>/dev/null; then
+    echo "foldmesh needs Python >= 3.11 (found: $("$PYTHON" --version 2>&1)); set PYTHON=/path/to/python3.11" >&2
+    exit 1
+  fi
+}
+
+need_libusb() {
+  # Open3D's Python module links against libusb-1.0 and fails to import without it.
+  if ldconfig -p 2>/dev/null | grep -q 'libusb-1.0.so.0'; then return; fi
+  local install="apt-get install -y libusb-1.0-0"
+  if command -v apt-get >/dev/null; then
+    if [ "$(id -u)" = 0 ]; then
+      echo "installing libusb-1.0 (needed by Open3D) ..." >&2
+      (apt-get update -qq && DEBIAN_FRONTEND=noninteractive $install -qq) >&2 && return
+    elif command -v sudo >/dev/null && sudo -n true 2>/dev/null; then
+      (sudo apt-get update -qq && sudo DEBIAN_FRONTEND=noninteractive $install -qq) >&2 && return
+    fi
+  fi
+  echo "Open3D needs the system library libusb-1.0 and it could not be installed automatically." >&2
+  echo "Install it and run again: on Debian/Ubuntu 'sudo $install', on Fedora 'sudo dnf install libusb1'." >&2
+  exit 1
+}
+
+setup() {
+  need_python
+  need_libusb
+  if [ ! -x "$VENV/bin/python" ]; then
+    echo "creating $VENV ..." >&2
+    "$PYTHON" -m venv "$VENV"
+  fi
+  # Reinstall only when the project's requirements changed.
+  local stamp="$VENV/.foldmesh-installed" want
+  want=$(sha256sum pyproject.toml | cut -d' ' -f1)
+  if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$want" ]; then
+    echo "installing foldmesh and its dependencies into $VENV (first run takes a few minutes) ..." >&2
+    "$VENV/bin/python" -m pip install --quiet --upgrade pip >&2
+    "$VENV/bin/python" -m pip install --quiet -e ".[test]" >&2
+    echo "$want" > "$stamp"
+  fi
+}
+
+command=${1:-help}
+[ $# -gt 0 ] && shift
+case "$command" in
+  setup) setup ;;
+  demo)  setup; exec "$VENV/bin/foldmesh" demo -o out/demo "$@" ;;
+  test)  setup; exec "$VENV/bin/python" -m pytest "$@" ;;
+  bench) setup; exec "$VENV/bin/python" benchmarks/run.py "$@" ;;
+  *) echo "usage: ./run.sh {demo|test|bench|setup} [options]" >&2; exit 2 ;;
+esac

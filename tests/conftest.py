@@ -1,0 +1,43 @@
+"""Shared fixtures: meshed demo models, computed once per session."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from foldmesh.datasets import Horizon, demo_model, layered_model
+from foldmesh.pipeline import mesh
+from helpers import UTM
+
+
+
+@pytest.fixture(scope="session")
+def demo():
+    """The demo model at refine length 100 m, its analytic truth and its mesh."""
+    model, truth = demo_model(refine_length=100.0)
+    return model, truth, mesh(model)
+
+
+@pytest.fixture(scope="session")
+def demo_utm(demo):
+    """The same demo shifted to UTM coordinates."""
+    model, truth, _ = demo
+    shifted = model.shifted(UTM)
+    return shifted, mesh(shifted)
+
+
+@pytest.fixture(scope="session")
+def demo_written(demo, tmp_path_factory):
+    """The demo written to disk: (folder, result)."""
+    _, _, result = demo
+    out = tmp_path_factory.mktemp("demo_out")
+    result.write(out)
+    return out, result
+
+
+@pytest.fixture(scope="session")
+def single_horizon():
+    """A small box cut by one anticlinal horizon, no fault."""
+    horizon = Horizon("H1", -500.0, 100.0, 20.0, 1000.0, 1000.0, 1500.0)
+    model, truth = layered_model(horizons=(horizon,), fault=None, refine_length=150.0, points_per_surface=800)
+    return model, truth, mesh(model)
