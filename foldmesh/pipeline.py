@@ -193,13 +193,16 @@ def _fit(spec: SurfaceSpec, cloud: PointCloud, model: Model, tol: Tolerance) -> 
     frame, uv = unfold.parameterize(pts, method="pca")
     w = frame.to_local(pts)[:, 2]
     ratio = unfold.planarity(pts)
-    spacing = boundary.spacing(uv)
-    merge_radius = max(0.05 * spacing, tol.merge_distance)
-    uv_m, w_m, dup = surface.merge_duplicates(uv, w, radius=merge_radius)
+    # Duplicates distort every spacing estimate, so the merge radius comes from
+    # the mean density over the convex hull instead.
+    hull = uv[boundary.convex_loop(uv)] if len(uv) >= 3 else uv
+    density_spacing = np.sqrt(abs(boundary.loop_area(hull)) / len(uv)) if len(hull) >= 3 else 0.0
+    uv_m, w_m, dup = surface.merge_duplicates(uv, w, radius=max(0.05 * density_spacing, tol.merge_distance))
     if dup["merged"]:
         log.info("surface %r: merged %d duplicate or near-duplicate point(s) (largest height spread %.3g)",
-                    spec.name, dup["merged"], dup["max_spread"])
+                 spec.name, dup["merged"], dup["max_spread"])
     height = surface.fit_height(uv_m, w_m, method=spec.interpolation, smoothing=spec.smoothing, name=spec.name)
+    spacing = boundary.spacing(uv_m)
     method = "convex" if spec.boundary == "convex" else "alpha"
     loop = boundary.convex_loop(uv_m) if method == "convex" else boundary.alpha_loop(uv_m)
     marker = 1 + [s.name for s in model.surfaces].index(spec.name)

@@ -30,9 +30,10 @@ def _grid(points: np.ndarray, cells: np.ndarray, cell_type: int):
 
 
 def _names_field(grid, key: str, mapping: dict[int, str]) -> None:
-    ids = sorted(mapping)
-    grid.field_data[f"{key}Ids"] = np.asarray(ids, dtype=np.int32)
-    grid.field_data[f"{key}Names"] = np.asarray([mapping[i] for i in ids], dtype=str)
+    # One int32 field array per name ("Material:Reservoir" = [2]): string arrays
+    # would be neater, but meshio cannot read VTU files that contain them.
+    for ident, name in sorted(mapping.items()):
+        grid.field_data[f"{key}:{name}"] = np.array([ident], dtype=np.int32)
 
 
 def write_mesh_vtu(path, points, tets, material_ids, material_names: dict[int, str]) -> None:

@@ -1,0 +1,179 @@
+"""The command line: demo output files, and one clear error line for bad input with no output files."""
+
+from __future__ import annotations
+
+import json
+
+import meshio
+import numpy as np
+import pytest
+
+from foldmesh.cli import main
+
+BOX = "[0, 0, -1000, 2000, 1500, 0]"
+
+
+def _cloud(n=400, seed=1):
+    rng = np.random.default_rng(seed)
+    xy = rng.random((n, 2)) * [2000, 1500]
+    return np.column_stack([xy, -500 + 0.05 * xy[:, 0] + rng.normal(0, 1, n)])
+
+
+def _write_model(tmp_path, *, rows=None, source="top.xyz", extra="", box=BOX):
+    rows = _cloud() if rows is None else rows
+    if isinstance(rows, str):
+        (tmp_path / "top.xyz").write_text(rows)
+    else:
+        np.savetxt(tmp_path / "top.xyz", rows, header="x y z", comments="")
+    path = tmp_path / "model.toml"
+    path.write_text(f"""
+[model]
+name = "bad"
+[domain]
+box = {box}
+[mesh]
+refine_length = 200.0
+{extra}
+[[surface]]
+name = "top"
+source = "{source}"
+[[unit]]
+name = "below"
+material_id = 1
+seed = [1000, 750, -900]
+""")
+    return path
+
+
+def _run_bad(tmp_path, capsys, model, match):
+    out = tmp_path / "out"
+    code = main(["mesh", str(model), "-o", str(out), "-q"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2
+    assert len(err) == 1 and err[0].startswith("foldmesh: error:"), err
+    assert match in err[0], err[0]
+    assert not out.exists() or not any(out.rglob("*")), list(out.rglob("*"))
+    return err[0]
+
+
+def test_missing_file(tmp_path, capsys):
+    model = _write_model(tmp_path, source="nope.xyz")
+    _run_bad(tmp_path, capsys, model, "'nope.xyz' not found")
+
+
+def test_missing_model_file(tmp_path, capsys):
+    _run_bad(tmp_path, capsys, tmp_path / "none.toml", "does not exist")
+
+
+def test_unknown_key_lists_the_allowed_ones(tmp_path, capsys):
+    model = _write_model(tmp_path, extra="refine = 3.0")
+    line = _run_bad(tmp_path, capsys, model, "unknown key(s) ['refine']")
+    assert "refine_length" in line and "max_radius_edge" in line
+
+
+def test_too_few_points(tmp_path, capsys):
+    model = _write_model(tmp_path, rows="x y z\n0 0 -500\n10 0 -500\n")
+    _run_bad(tmp_path, capsys, model, "2")
+
+
+def test_nan_rows(tmp_path, capsys):
+    rows = "x y z\n" + "\n".join(f"{x} {y} -500" for x, y in _cloud(20)[:, :2]) + "\n5 5 nan\n"
+    model = _write_model(tmp_path, rows=rows)
+    _run_bad(tmp_path, capsys, model, "line 22")
+
+
+def test_duplicate_points_that_leave_too_few(tmp_path, capsys):
+    rows = np.array([[0.0, 0.0, -500.0], [2000.0, 1500.0, -480.0]] * 30)
+    rows[::2, 2] += np.linspace(0, 1, 30)  # same x, y, different z
+    model = _write_model(tmp_path, rows=rows)
+    _run_bad(tmp_path, capsys, model, "after merging duplicates")
+
+
+def test_surface_outside_the_domain(tmp_path, capsys):
+    rows = _cloud() + [0, 0, 5000]
+    model = _write_model(tmp_path, rows=rows)
+    _run_bad(tmp_path, capsys, model, "entirely outside the domain")
+
+
+def test_wrong_type(tmp_path, capsys):
+    model = _write_model(tmp_path, extra='min_angle = "steep"')
+    _run_bad(tmp_path, capsys, model, "must be of type float")
+
+
+def test_horizons_crossing_in_a_data_gap_are_named(tmp_path, capsys):
+    rng = np.random.default_rng(3)
+    west = rng.random((300, 2)) * [1000, 1500]
+    east = rng.random((300, 2)) * [1000, 1500] + [1000, 0]
+    np.savetxt(tmp_path / "a.xyz", np.column_stack([west, -500 + 0.4 * (west[:, 0] - 1000)]))
+    np.savetxt(tmp_path / "b.xyz", np.column_stack([east, np.full(300, -400.0)]))
+    model = tmp_path / "model.toml"
+    model.write_text(f"""
+[domain]
+box = {BOX}
+[mesh]
+refine_length = 200.0
+[[surface]]
+name = "steep"
+source = "a.xyz"
+[[surface]]
+name = "flat"
+source = "b.xyz"
+""")
+    line = _run_bad(tmp_path, capsys, model, "cross inside the domain")
+    assert "'steep'" in line and "'flat'" in line
+
+
+@pytest.fixture(scope="module")
+def demo_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("cli_demo")
+    code = main(["demo", "-o", str(out), "-q", "--refine-length", "150", "--points", "800"])
+    return code, out
+
+
+def test_demo_writes_the_three_files(demo_run):
+    code, out = demo_run
+    assert code == 0
+    for name in ("mesh.vtu", "surfaces.vtu", "summary.json"):
+        assert (out / name).is_file()
+    assert not list(out.glob(".foldmesh-*"))
+
+
+def test_demo_files_carry_the_contract_arrays(demo_run):
+    _, out = demo_run
+    volume = meshio.read(out / "mesh.vtu")
+    surfaces = meshio.read(out / "surfaces.vtu")
+    summary = json.loads((out / "summary.json").read_text())
+    material_ids = volume.cell_data["MaterialIDs"][0]
+    assert material_ids.dtype == np.int32
+    assert len(material_ids) == summary["counts"]["tets"]
+    markers = surfaces.cell_data["FacetMarkers"][0]
+    assert markers.dtype == np.int32
+    assert set(np.unique(markers).tolist()) == {s["marker"] for s in summary["surfaces"]}
+    bulk = surfaces.cell_data["bulk_element_ids"][0].astype(np.int64)
+    tets = volume.cells_dict["tetra"]
+    faces = surfaces.cells_dict["triangle"]
+    # Each marked triangle's vertices are vertices of its bulk tetrahedron.
+    assert all(set(f) <= set(t) for f, t in zip(faces.tolist(), tets[bulk].tolist()))
+    assert summary["foldmesh_version"]
+    assert set(summary["timings_s"]) >= {"load", "intersect", "volume"}
+
+
+def test_progress_is_shown(tmp_path, capsys):
+    model = _write_model(tmp_path)
+    code = main(["mesh", str(model), "-o", str(tmp_path / "out")])
+    err = capsys.readouterr().err
+    assert code == 0
+    for stage in ("load", "intersect", "conform", "volume"):
+        assert f"{stage}:" in err
+    assert "done volume in" in err
+
+
+def test_names_are_field_data(demo_run):
+    _, out = demo_run
+    volume = meshio.read(out / "mesh.vtu")
+    surfaces = meshio.read(out / "surfaces.vtu")
+    summary = json.loads((out / "summary.json").read_text())
+    for m in summary["materials"]:
+        assert volume.field_data[f"Material:{m['name']}"].tolist() == [m["material_id"]]
+    for s in summary["surfaces"]:
+        assert surfaces.field_data[f"Surface:{s['name']}"].tolist() == [s["marker"]]
