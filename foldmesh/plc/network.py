@@ -226,8 +226,13 @@ def insert_triple_points(lines: list[Line], to_uv, *, tol: float) -> tuple[list[
                 if b == c or a > min(b, c):
                     continue  # the same pair twice, or handled on the lowest surface of the triple
                 hits = segment_crossings(uv[kx], uv[ky], eps=tol)
+                kept: list[np.ndarray] = []
                 for i, j, s, t in hits:
                     p = 0.5 * (_at(segs[kx][int(i)], s) + _at(segs[ky][int(j)], t))
+                    # A crossing at a node is seen by both segments that share it.
+                    if any(np.linalg.norm(p - q) <= tol for q in kept):
+                        continue
+                    kept.append(p)
                     found.append(p)
                     inserts[kx].append((int(i), s, p))
                     inserts[ky].append((int(j), t, p))

@@ -94,8 +94,8 @@ def _run_isolated(vertices, triangles, markers, switches: str) -> dict[str, np.n
             how = (f"was killed by signal {signal.Signals(-proc.returncode).name}" if proc.returncode < 0
                    else f"exited with code {proc.returncode}")
             raise MeshingError(
-                f"TetGen {how} on a PLC that passed foldmesh's checks ({tail or 'no message'}); the PLC probably "
-                "has a near-degenerate feature — try another refine_length, or mesher = \"tetwild\""
+                f"TetGen {how} ({tail or 'no message'}); a PLC that passed foldmesh.plc.check_plc can still "
+                "have a near-degenerate feature — try another refine_length, or mesher = \"tetwild\""
             )
         with np.load(target) as data:
             return {key: data[key] for key in data.files}
