@@ -88,7 +88,7 @@ def _run_isolated(vertices, triangles, markers, switches: str) -> dict[str, np.n
         source, target = Path(tmp) / "plc.npz", Path(tmp) / "mesh.npz"
         np.savez(source, vertices=vertices, triangles=triangles, markers=markers, switches=switches)
         proc = subprocess.run([sys.executable, "-m", "foldmesh.volume._tetgen_worker", str(source), str(target)],
-                              capture_output=True, text=True)
+                              capture_output=True, text=True, cwd=tmp)
         if proc.returncode != 0 or not target.exists():
             tail = " | ".join((proc.stderr or proc.stdout).strip().splitlines()[-3:])
             how = (f"was killed by signal {signal.Signals(-proc.returncode).name}" if proc.returncode < 0
