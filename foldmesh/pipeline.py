@@ -12,7 +12,7 @@ import logging
 import time
 from collections.abc import Callable
 from contextlib import contextmanager
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -105,12 +105,18 @@ def mesh(model: Model, *, progress: Progress | None = None, isolate: bool = True
         raise ModelError(f"model {model.name!r} has no [domain] box; give `box = [xmin, ymin, zmin, xmax, ymax, zmax]`"
                          " (models closed by their own boundary surfaces are not supported yet)")
     timer = _Timer(progress)
-    box = model.domain
-    tol = Tolerance(scale=box.diagonal)
+    tol = Tolerance(scale=model.domain.diagonal)
+    # Everything runs in coordinates relative to the domain's lower corner, with
+    # the input snapped to a scale-relative grid: the same model at UTM
+    # coordinates then gives bit-identical input to every stage and the same mesh.
+    origin = np.asarray(model.domain.lower, dtype=float)
+    box = model.domain.shifted(-origin)
+    units = tuple(replace(u, seeds=tuple(tuple(np.subtract(p, origin)) for p in u.seeds)) for u in model.units)
     with timer.stage("load", f"reading {len(model.surfaces)} surface(s)"):
         clouds = [_load(spec) for spec in model.surfaces]
+        clouds = [PointCloud(tol.quantize(c.points - origin, grid=tol.data_grid), c.name) for c in clouds]
     with timer.stage("surfaces", "fitting surfaces (boundary, parameter plane, interpolation)"):
-        fitted = [_fit(spec, cloud, model, tol) for spec, cloud in zip(model.surfaces, clouds)]
+        fitted = [_fit(spec, cloud, model, box, origin, tol) for spec, cloud in zip(model.surfaces, clouds)]
         sheets = [f["sheet"] for f in fitted]
         sheets += surface.box_face_sheets(box.lower, box.upper, first_marker=len(sheets) + 1,
                                           length=model.mesh.refine_length)
@@ -124,7 +130,7 @@ def mesh(model: Model, *, progress: Progress | None = None, isolate: bool = True
         bounds = np.array([[v.min(axis=0), v.max(axis=0)] for v, _ in meshes])
         lines = plc.intersection_lines(meshes, bounds, clip_lower=clip_lower, clip_upper=clip_upper,
                                        tol=tol.intersect_distance, quantize=tol.quantize)
-        _check_horizon_crossings(lines, sheets, box, tol)
+        _check_horizon_crossings(lines, sheets, box, origin, tol)
         lines, triple = plc.insert_triple_points(lines, [s.to_uv for s in sheets], tol=tol.snap_distance)
         lines = plc.resample_lines(lines, [min(sheets[a].length, sheets[b].length) for a, b in (l.pair for l in lines)])
     with timer.stage("conform", "remeshing every surface with its intersection lines"):
@@ -137,7 +143,7 @@ def mesh(model: Model, *, progress: Progress | None = None, isolate: bool = True
     with timer.stage("assemble", "welding and checking the PLC"):
         names = {s.marker: s.name for s in sheets}
         complex_ = plc.weld(pieces, tol=tol.merge_distance)
-        checks = plc.check_plc(complex_, names, min_area=tol.min_area, tol=tol.intersect_distance)
+        checks = plc.check_plc(complex_, names, min_area=tol.min_area, tol=tol.intersect_distance, origin=origin)
     max_volume = model.mesh.max_volume or model.mesh.refine_length**3 * np.sqrt(2) / 12
     with timer.stage("volume", f"TetGen on {len(complex_.triangles)} triangles"):
         tg = volume.tetrahedralize(complex_, max_radius_edge=model.mesh.max_radius_edge, max_volume=max_volume,
@@ -149,7 +155,7 @@ def mesh(model: Model, *, progress: Progress | None = None, isolate: bool = True
         marked = tg["face_markers"] > 0
         faces, markers, face_tets = tg["faces"][marked], tg["face_markers"][marked], tg["face_tets"][marked]
         neighbours = _bounding_surfaces(compartments, markers, face_tets, names)
-        material_ids, materials, warnings = volume.assign_materials(points, tets, compartments, model.units,
+        material_ids, materials, warnings = volume.assign_materials(points, tets, compartments, units,
                                                                     neighbours=neighbours)
     with timer.stage("quality", "measuring element quality"):
         quality = quality_summary(points, tets)
@@ -157,7 +163,9 @@ def mesh(model: Model, *, progress: Progress | None = None, isolate: bool = True
         checks += _mesh_checks(vols, box, tol)
     summary = _summary(model, sheets, fitted, lines, triple, complex_, points, tets, vols, material_ids, materials,
                        compartments, faces, markers, quality, checks, warnings, timer.timings, tol)
-    return MeshResult(points, tets, material_ids, faces, markers, face_tets, names, materials, complex_, summary)
+    complex_ = PLC(complex_.vertices + origin, complex_.triangles, complex_.markers)
+    return MeshResult(points + origin, tets, material_ids, faces, markers, face_tets, names, materials, complex_,
+                      summary)
 
 
 # --- load and fit ----------------------------------------------------------------------------
@@ -179,14 +187,15 @@ def _load(spec: SurfaceSpec) -> PointCloud:
     return data
 
 
-def _fit(spec: SurfaceSpec, cloud: PointCloud, model: Model, tol: Tolerance) -> dict:
-    box = model.domain
+def _fit(spec: SurfaceSpec, cloud: PointCloud, model: Model, box, origin, tol: Tolerance) -> dict:
     pts = cloud.points
     lo, hi = pts.min(axis=0), pts.max(axis=0)
     if np.any(lo > np.asarray(box.upper)) or np.any(hi < np.asarray(box.lower)):
-        raise SurfaceError(f"surface {spec.name!r} lies entirely outside the domain box {list(box.lower) + list(box.upper)} "
-                           f"(its points span {lo.round(3).tolist()} to {hi.round(3).tolist()}); check its coordinates "
-                           "(units, UTM zone, z up vs depth) or the domain")
+        domain = model.domain
+        raise SurfaceError(f"surface {spec.name!r} lies entirely outside the domain box "
+                           f"{list(domain.lower) + list(domain.upper)} (its points span "
+                           f"{(lo + origin).round(3).tolist()} to {(hi + origin).round(3).tolist()}); check its "
+                           "coordinates (units, UTM zone, z up vs depth) or the domain")
     if spec.unfold == "isomap" or spec.boundary == "angular_gap":
         raise SurfaceError(f"surface {spec.name!r}: unfold='isomap' / boundary='angular_gap' (folded surfaces) are "
                            "not available in this version; use unfold='pca' with boundary='alpha' or 'convex'")
@@ -217,13 +226,13 @@ def _grown_corners(box, margin: float) -> np.ndarray:
     return np.where(bits, hi, lo)
 
 
-def _check_horizon_crossings(lines, sheets, box, tol: Tolerance) -> None:
+def _check_horizon_crossings(lines, sheets, box, origin, tol: Tolerance) -> None:
     for line in lines:
         a, b = (sheets[k] for k in line.pair)
         if a.role == "horizon" and b.role == "horizon":
             inside = box.contains(line.points, tol=-tol.snap_distance)
             if np.any(inside):
-                where = line.points[np.flatnonzero(inside)[0]]
+                where = line.points[np.flatnonzero(inside)[0]] + origin
                 raise IntersectionError(
                     f"horizons {a.name!r} and {b.name!r} cross inside the domain near {where.round(2).tolist()}; "
                     "where data is missing their extensions meet — add data there, or trim the domain box")

@@ -42,6 +42,7 @@ class Tolerance:
     snap: float = 1e-6
     area: float = 1e-14
     grid: float = 1e-7
+    data_grid: float = 1e-6
 
     def __post_init__(self) -> None:
         if not np.isfinite(self.scale) or self.scale <= 0:
@@ -74,18 +75,17 @@ class Tolerance:
         """Absolute area under which a triangle counts as degenerate."""
         return self.area * self.scale**2
 
-    @property
-    def quantum(self) -> float:
-        """Absolute snapping grid: a power of two near ``grid * scale``."""
-        return float(2.0 ** np.floor(np.log2(self.grid * self.scale)))
+    def quantum(self, grid: float | None = None) -> float:
+        """Absolute snapping step: a power of two near ``grid * scale`` (default :attr:`grid`)."""
+        return float(2.0 ** np.floor(np.log2((self.grid if grid is None else grid) * self.scale)))
 
-    def quantize(self, local: np.ndarray) -> np.ndarray:
-        """Round coordinates relative to a local origin onto the :attr:`quantum` grid.
+    def quantize(self, local: np.ndarray, *, grid: float | None = None) -> np.ndarray:
+        """Round coordinates relative to a local origin onto the :meth:`quantum` grid.
 
         Triangle and TetGen break ties between cocircular points by the last
         bits of the input; the same model translated to UTM coordinates differs
         exactly there.  Snapping local coordinates to a scale-relative grid makes
         both runs see identical input, so a translated model gives the same mesh.
         """
-        q = self.quantum
+        q = self.quantum(grid)
         return np.round(np.asarray(local, dtype=float) / q) * q

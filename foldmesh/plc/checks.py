@@ -22,7 +22,15 @@ def triangle_areas(vertices: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     return 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1)
 
 
-def check_plc(plc: PLC, names: dict[int, str], *, min_area: float, tol: float, allow_free: set[int] = frozenset()) -> list[str]:
+def check_plc(
+    plc: PLC,
+    names: dict[int, str],
+    *,
+    min_area: float,
+    tol: float,
+    allow_free: set[int] = frozenset(),
+    origin=(0.0, 0.0, 0.0),
+) -> list[str]:
     """Check that the PLC is closed, non-degenerate and free of self-intersections.
 
     Parameters
@@ -36,6 +44,8 @@ def check_plc(plc: PLC, names: dict[int, str], *, min_area: float, tol: float, a
         Absolute tolerance of the intersection kernel.
     allow_free : set of int
         Markers whose surfaces may end inside the volume (finite faults).
+    origin : (3,) float
+        Added to locations in messages, for a PLC in local coordinates.
 
     Returns
     -------
@@ -48,19 +58,20 @@ def check_plc(plc: PLC, names: dict[int, str], *, min_area: float, tol: float, a
         Naming the check, the surfaces and a location.
     """
     v, t, m = plc.vertices, plc.triangles, plc.markers
+    origin = np.asarray(origin, dtype=float)
     area = triangle_areas(v, t)
     bad = area <= min_area
     if np.any(bad):
         i = int(np.flatnonzero(bad)[0])
         raise PLCError(f"{int(bad.sum())} degenerate triangle(s) in the PLC, first on surface {names[int(m[i])]!r} "
-                       f"near {v[t[i]].mean(axis=0).round(3).tolist()}; refine_length may be too small for the data")
+                       f"near {(v[t[i]].mean(axis=0) + origin).round(3).tolist()}; refine_length may be too small for the data")
     edges, counts, tri_edges = edge_incidence(t)
     free = counts == 1
     if np.any(free):
         owners = np.isin(tri_edges, np.flatnonzero(free)).any(axis=1)
         free_markers = set(np.unique(m[owners]).tolist()) - set(allow_free)
         if free_markers:
-            where = v[edges[np.flatnonzero(free)[0]]].mean(axis=0)
+            where = v[edges[np.flatnonzero(free)[0]]].mean(axis=0) + origin
             surfaces = sorted(names[k] for k in free_markers)
             raise PLCError(f"the PLC is not closed: {int(free.sum())} edge(s) belong to one triangle only, on "
                            f"surface(s) {surfaces}, first near {where.round(3).tolist()}; the surface ends inside "
@@ -68,7 +79,7 @@ def check_plc(plc: PLC, names: dict[int, str], *, min_area: float, tol: float, a
     pairs = self_intersections(v, t, tol=tol)
     if len(pairs):
         a, b = pairs[0]
-        where = v[t[a]].mean(axis=0)
+        where = v[t[a]].mean(axis=0) + origin
         involved = sorted({names[int(m[a])], names[int(m[b])]})
         raise PLCError(f"the PLC intersects itself: {len(pairs)} triangle pair(s), first between surface(s) "
                        f"{involved} near {where.round(3).tolist()}; the surfaces meet where no intersection line "
