@@ -28,20 +28,26 @@ def locate_points(points: np.ndarray, tets: np.ndarray, queries: np.ndarray, *, 
     -------
     (q,) int
     """
-    a = points[tets[:, 0]]
-    # Barycentric coordinates from the inverse of the edge matrix of each tet.
-    edges = np.stack([points[tets[:, k]] - a for k in (1, 2, 3)], axis=2)
-    det = np.linalg.det(edges)
-    good = np.abs(det) > 0
-    inv = np.zeros_like(edges)
-    inv[good] = np.linalg.inv(edges[good])
+    corners = points[tets]
+    lower, upper = corners.min(axis=1), corners.max(axis=1)
     out = np.full(len(queries), -1, dtype=np.int64)
     for k, q in enumerate(np.asarray(queries, dtype=float)):
-        lam = np.einsum("mij,mj->mi", inv, q - a)
+        # Only tets whose bounding box holds the point need barycentric coordinates.
+        slack = tol * (upper - lower).max(axis=1, keepdims=True)
+        cand = np.flatnonzero(np.all((q >= lower - slack) & (q <= upper + slack), axis=1))
+        if len(cand) == 0:
+            continue
+        c = corners[cand]
+        edges = np.stack([c[:, 1] - c[:, 0], c[:, 2] - c[:, 0], c[:, 3] - c[:, 0]], axis=2)
+        good = np.abs(np.linalg.det(edges)) > 0
+        if not np.any(good):
+            continue
+        cand, c, edges = cand[good], c[good], edges[good]
+        lam = np.linalg.solve(edges, (q - c[:, 0])[..., None])[..., 0]
         bary = np.column_stack([1 - lam.sum(axis=1), lam])
-        inside = np.flatnonzero(good & np.all(bary >= -tol, axis=1))
+        inside = np.flatnonzero(np.all(bary >= -tol, axis=1))
         if len(inside):
-            out[k] = inside[np.argmax(bary[inside].min(axis=1))]
+            out[k] = cand[inside[np.argmax(bary[inside].min(axis=1))]]
     return out
 
 
@@ -109,8 +115,9 @@ def assign_materials(
         if units:
             warnings.append(f"compartment {comp} is reached by no unit seed; it gets material {next_id}: {name}")
         next_id += 1
-    lookup = np.vectorize(comp_material.get, otypes=[np.int64])
-    material_ids = lookup(compartments) if len(compartments) else np.zeros(0, np.int64)
+    keys = np.array(sorted(comp_material), dtype=np.int64)
+    values = np.array([comp_material[k] for k in keys.tolist()], dtype=np.int64)
+    material_ids = values[np.searchsorted(keys, compartments)] if len(compartments) else np.zeros(0, np.int64)
     for w in warnings:
         log.warning(w)
     return material_ids, sorted(materials.values(), key=lambda m: m["material_id"]), warnings

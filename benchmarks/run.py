@@ -1,0 +1,63 @@
+"""All benchmarks in one command: ``./run.sh bench`` (or ``python benchmarks/run.py``).
+
+Prints two tables:
+
+1. stage timings of the demo model at two resolutions;
+2. the intersection kernel against VTK's vtkIntersectionPolyDataFilter
+   (pyvista ``PolyData.intersection``) on two wavy surfaces, as a ratio.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from foldmesh.datasets import demo_model  # noqa: E402
+from foldmesh.pipeline import STAGES, mesh  # noqa: E402
+
+
+def stage_timings(lengths=(100.0, 50.0)) -> list[dict]:
+    rows = []
+    for length in lengths:
+        points = int(1500 * (100.0 / length) ** 2)
+        model, _ = demo_model(refine_length=length, points_per_surface=points)
+        start = time.perf_counter()
+        result = mesh(model)
+        total = time.perf_counter() - start
+        rows.append({"refine_length": length, "points": points, "tets": result.summary["counts"]["tets"],
+                     **result.summary["timings_s"], "total": total})
+    return rows
+
+
+def print_table(rows: list[dict], columns: list[str], title: str) -> None:
+    print(f"\n{title}")
+    widths = [max(len(c), 10) for c in columns]
+    print("  ".join(c.rjust(w) for c, w in zip(columns, widths)))
+    for row in rows:
+        cells = []
+        for c, w in zip(columns, widths):
+            value = row.get(c, "")
+            cells.append((f"{value:.3f}" if isinstance(value, float) else str(value)).rjust(w))
+        print("  ".join(cells))
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="smaller sizes, for a smoke run")
+    args = parser.parse_args(argv)
+    lengths = (150.0, 100.0) if args.quick else (100.0, 50.0)
+    rows = stage_timings(lengths)
+    print_table(rows, ["refine_length", "points", "tets", *STAGES, "total"], "demo: stage timings [s]")
+    import bench_intersect
+
+    sizes = (20_000, 50_000) if args.quick else (50_000, 200_000)
+    bench_intersect.run(sizes=sizes)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
