@@ -38,6 +38,7 @@ BOUNDARY_METHODS = ("auto", "convex", "alpha", "angular_gap", "mesh")
 UNFOLD_METHODS = ("auto", "pca", "isomap")
 INTERPOLATIONS = ("tps", "idw")
 MESHERS = ("tetgen", "tetwild")
+EXPORT_FORMATS = ("vtu",)
 
 Role = Literal["horizon", "fault", "boundary"]
 
@@ -281,7 +282,11 @@ def model_from_dict(document: dict, *, base=".", where: str = "model", path: Pat
     surfaces = [_surface(t, i, base, where) for i, t in enumerate(_array(document, "surface", where))]
     wells = [_well(t, i, base, where) for i, t in enumerate(_array(document, "well", where))]
     units = [_unit(t, i, where) for i, t in enumerate(_array(document, "unit", where))]
-    _table(document, "export", where)
+    export = _table(document, "export", where)
+    unknown_formats = sorted(set(export.get("formats", [])) - set(EXPORT_FORMATS))
+    if unknown_formats:
+        raise ModelError(f"{where}: [export] formats {unknown_formats} are not available; choose from "
+                         f"{list(EXPORT_FORMATS)} (mesh.vtu, surfaces.vtu and summary.json are always written)")
     domain = None
     if "box" in domain_table:
         box = _floats(domain_table["box"], 6, f"{where}: [domain] box")

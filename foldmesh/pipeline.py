@@ -104,6 +104,7 @@ def mesh(model: Model, *, progress: Progress | None = None, isolate: bool = True
     if model.domain is None:
         raise ModelError(f"model {model.name!r} has no [domain] box; give `box = [xmin, ymin, zmin, xmax, ymax, zmax]`"
                          " (models closed by their own boundary surfaces are not supported yet)")
+    _check_supported(model)
     timer = _Timer(progress)
     tol = Tolerance(scale=model.domain.diagonal)
     # Everything runs in coordinates relative to the domain's lower corner, with
@@ -171,6 +172,22 @@ def mesh(model: Model, *, progress: Progress | None = None, isolate: bool = True
 # --- load and fit ----------------------------------------------------------------------------
 
 
+def _check_supported(model: Model) -> None:
+    """Refuse options of the model file that this version cannot honour, instead of ignoring them."""
+    if model.mesh.mesher != "tetgen":
+        raise ModelError(f"model {model.name!r}: mesher = {model.mesh.mesher!r} is not available in this version; "
+                         'use mesher = "tetgen"')
+    if model.wells:
+        raise ModelError(f"model {model.name!r}: [[well]] {model.wells[0].name!r}: wells as mesh constraints are not "
+                         "available in this version; remove the [[well]] tables to mesh without them")
+    for spec in model.surfaces:
+        if spec.unfold == "isomap" or spec.boundary in ("angular_gap", "mesh"):
+            raise ModelError(f"surface {spec.name!r}: unfold = {spec.unfold!r}, boundary = {spec.boundary!r}: "
+                             "Isomap unfolding and angular-gap / mesh boundaries are not available in this version; "
+                             'use unfold = "pca" with boundary = "alpha" or "convex"')
+
+
+
 def _load(spec: SurfaceSpec) -> PointCloud:
     data = spec.data if spec.data is not None else io.read(spec.source, name=spec.name)
     if isinstance(data, TriSurface):
@@ -196,9 +213,6 @@ def _fit(spec: SurfaceSpec, cloud: PointCloud, model: Model, box, origin, tol: T
                            f"{list(domain.lower) + list(domain.upper)} (its points span "
                            f"{(lo + origin).round(3).tolist()} to {(hi + origin).round(3).tolist()}); check its "
                            "coordinates (units, UTM zone, z up vs depth) or the domain")
-    if spec.unfold == "isomap" or spec.boundary == "angular_gap":
-        raise SurfaceError(f"surface {spec.name!r}: unfold='isomap' / boundary='angular_gap' (folded surfaces) are "
-                           "not available in this version; use unfold='pca' with boundary='alpha' or 'convex'")
     frame, uv = unfold.parameterize(pts, method="pca")
     w = frame.to_local(pts)[:, 2]
     ratio = unfold.planarity(pts)
