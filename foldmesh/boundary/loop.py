@@ -1,0 +1,382 @@
+"""Operations on ordered boundary loops and polylines.
+
+A loop is an ``(k, d)`` array of vertices in order; the last vertex connects
+back to the first, which is not repeated.  Loops in the parameter plane
+(``d = 2``) are counter-clockwise, with the surface on their left.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from foldmesh.boundary.hull import _as_points
+from foldmesh.errors import InputError
+
+__all__ = ["corners", "resample_loop", "resample_polyline", "loop_area", "points_in_loop"]
+
+#: Loops with fewer vertices than this are taken as exact polygons by
+#: :func:`corners`: their default scale measures the true vertex angles.
+COARSE_LOOP_VERTICES = 16
+
+#: Default :func:`corners` scale of a dense loop, in median edge lengths.
+CORNER_SCALE_EDGES = 4.0
+
+#: Half-width (arc length) of the non-maximum suppression of :func:`corners`, in scales.
+CORNER_WINDOW = 1.0
+
+# Offsets examined at once when walking along a loop in corners().
+_REACH_BLOCK = 32
+
+# Work arrays of points_in_loop hold at most this many point-edge pairs.
+_CHUNK_PAIRS = 1 << 22
+
+
+def _as_loop(loop, name: str, *, dims: tuple[int, ...] = (2,), minimum: int = 3) -> np.ndarray:
+    array = _as_points(loop, name, dims=dims)
+    if len(array) < minimum:
+        kind = "loop" if minimum == 3 else "polyline"
+        raise InputError(f"{name} must have at least {minimum} vertices to form a {kind}, got {len(array)}")
+    return array
+
+
+def _as_length(value, name: str) -> float:
+    try:
+        length = float(value)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"{name} must be a positive length, got {value!r}") from exc
+    if not (np.isfinite(length) and length > 0):
+        raise InputError(f"{name} must be a positive finite length, got {value!r}")
+    return length
+
+
+def _as_fixed(fixed, k: int) -> np.ndarray:
+    """Sorted distinct vertex indices in ``0..k-1`` (negative indices count from the end)."""
+    if fixed is None:
+        return np.zeros(0, dtype=np.int64)
+    array = np.asarray(fixed)
+    if array.size == 0:
+        return np.zeros(0, dtype=np.int64)
+    if array.ndim != 1 or not np.issubdtype(array.dtype, np.integer):
+        raise InputError(
+            f"fixed must be a 1D array of integer vertex indices, got dtype {array.dtype} and shape {array.shape}"
+        )
+    if array.min() < -k or array.max() >= k:
+        raise InputError(f"fixed indices must lie in 0..{k - 1}, got values from {array.min()} to {array.max()}")
+    return np.unique(np.mod(array.astype(np.int64), k))
+
+
+def _arc_lengths(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Edge lengths ``(p-1,)`` and cumulative arc length ``(p,)`` of a chain of vertices."""
+    edges = np.linalg.norm(np.diff(vertices, axis=0), axis=1)
+    return edges, np.concatenate([[0.0], np.cumsum(edges)])
+
+
+def _interpolate(vertices: np.ndarray, cumulative: np.ndarray, at: np.ndarray) -> np.ndarray:
+    """Points at arc lengths ``at`` along a chain of ``vertices`` with arc lengths ``cumulative``."""
+    seg = np.clip(np.searchsorted(cumulative, at, side="right") - 1, 0, len(cumulative) - 2)
+    edge = cumulative[seg + 1] - cumulative[seg]
+    frac = np.divide(at - cumulative[seg], edge, out=np.zeros_like(at), where=edge > 0)
+    frac = np.clip(frac, 0.0, 1.0)[:, None]
+    return vertices[seg] + frac * (vertices[seg + 1] - vertices[seg])
+
+
+def _parts(piece_lengths: np.ndarray, length: float, minimum: int) -> np.ndarray:
+    """Number of equal parts of each piece: ``round(piece / length)``, at least 1, at least ``minimum`` in all."""
+    parts = np.maximum(1, np.floor(piece_lengths / length + 0.5)).astype(np.int64)
+    while parts.sum() < minimum:
+        parts[np.argmax(piece_lengths / parts)] += 1
+    return parts
+
+
+def _piece_positions(starts: np.ndarray, piece_lengths: np.ndarray, parts: np.ndarray) -> np.ndarray:
+    """Arc lengths of the output vertices: ``parts[p]`` equal steps from ``starts[p]``."""
+    return np.repeat(starts, parts) + _ramps(parts) * np.repeat(piece_lengths / parts, parts)
+
+
+def resample_loop(loop_xyz, length: float, *, fixed=None) -> tuple[np.ndarray, np.ndarray]:
+    """Resample a closed loop at a target edge length.
+
+    The loop is cut at the fixed vertices into pieces; each piece is divided
+    into ``round(piece_length / length)`` (at least 1) parts of equal arc
+    length, with the new vertices on the input loop.  A loop never gets
+    fewer than 3 vertices.
+
+    Parameters
+    ----------
+    loop_xyz : (k, d) float
+        Ordered closed loop, ``d`` 2 or 3.
+    length : float
+        Target edge length, in model units.
+    fixed : (f,) int, optional
+        Indices of vertices to keep exactly (corners).  Without them the loop
+        is one piece starting at vertex 0.  Two fixed vertices at the same
+        place give a zero-length edge.
+
+    Returns
+    -------
+    points : (m, d) float
+        The new loop.  It starts at the first fixed vertex (the smallest
+        index), or at vertex 0 when nothing is fixed.
+    fixed_out : (f,) int64
+        Output index of each fixed vertex, in loop order, i.e. of
+        ``np.unique(fixed)``; their coordinates are copied exactly.
+    """
+    vertices = _as_loop(loop_xyz, "loop_xyz", dims=(2, 3))
+    length = _as_length(length, "length")
+    fixed_in = _as_fixed(fixed, len(vertices))
+    closed = np.vstack([vertices, vertices[:1]])
+    _, cumulative = _arc_lengths(closed)
+    total = cumulative[-1]
+    if total <= 0:
+        raise InputError(f"loop_xyz has zero length (all {len(vertices)} vertices coincide); nothing to resample")
+
+    starts = fixed_in if len(fixed_in) else np.zeros(1, dtype=np.int64)
+    begin = cumulative[starts]
+    piece_lengths = np.diff(np.append(begin, begin[0] + total))
+    parts = _parts(piece_lengths, length, 3)
+    points = _interpolate(closed, cumulative, np.mod(_piece_positions(begin, piece_lengths, parts), total))
+    first = np.cumsum(parts) - parts
+    points[first] = vertices[starts]
+    return points, (first if len(fixed_in) else np.zeros(0, dtype=np.int64))
+
+
+def resample_polyline(points, length: float, *, fixed=None) -> tuple[np.ndarray, np.ndarray]:
+    """Resample an open polyline at a target edge length.
+
+    As :func:`resample_loop`, with both end points always fixed.
+
+    Parameters
+    ----------
+    points : (p, d) float
+        Ordered polyline, ``d`` 2 or 3.
+    length : float
+        Target edge length, in model units.
+    fixed : (f,) int, optional
+        Indices of further vertices to keep exactly.
+
+    Returns
+    -------
+    points : (m, d) float
+        The new polyline, from ``points[0]`` to ``points[-1]``.
+    fixed_out : (g,) int64
+        Output index of each fixed vertex in order along the polyline, end
+        points included, i.e. of ``np.unique([0, *fixed, p - 1])``.
+    """
+    vertices = _as_loop(points, "points", dims=(2, 3), minimum=2)
+    length = _as_length(length, "length")
+    fixed_in = np.unique(np.concatenate([[0, len(vertices) - 1], _as_fixed(fixed, len(vertices))]))
+    _, cumulative = _arc_lengths(vertices)
+    if cumulative[-1] <= 0:
+        raise InputError(f"points has zero length (all {len(vertices)} vertices coincide); nothing to resample")
+
+    begin = cumulative[fixed_in]
+    piece_lengths = np.diff(begin)
+    parts = _parts(piece_lengths, length, 1)
+    at = np.append(_piece_positions(begin[:-1], piece_lengths, parts), cumulative[-1])
+    resampled = _interpolate(vertices, cumulative, at)
+    fixed_out = np.append(np.cumsum(parts) - parts, len(at) - 1)
+    resampled[fixed_out] = vertices[fixed_in]
+    return resampled, fixed_out.astype(np.int64)
+
+
+def loop_area(loop_uv) -> float:
+    """Signed area of a 2D loop by the shoelace formula.
+
+    Parameters
+    ----------
+    loop_uv : (k, 2) float
+
+    Returns
+    -------
+    float
+        Positive for a counter-clockwise loop.
+    """
+    vertices = _as_loop(loop_uv, "loop_uv")
+    # Relative to a local origin: the shoelace sum cancels badly at UTM offsets.
+    vertices = vertices - vertices.mean(axis=0)
+    following = np.roll(vertices, -1, axis=0)
+    return 0.5 * float(np.sum(vertices[:, 0] * following[:, 1] - following[:, 0] * vertices[:, 1]))
+
+
+def points_in_loop(points_uv, loop_uv) -> np.ndarray:
+    """Which points lie inside a closed 2D loop (crossing-number test).
+
+    Edges are bucketed by height, so each point is tested only against the
+    edges that reach its height: the cost grows like ``n`` times the number
+    of edges crossing a horizontal line, not ``n * k``.
+
+    Parameters
+    ----------
+    points_uv : (n, 2) float
+    loop_uv : (k, 2) float
+        Closed loop, either orientation.
+
+    Returns
+    -------
+    (n,) bool
+        True inside.  Points exactly on the loop may fall either way.
+    """
+    query = _as_points(points_uv, "points_uv")
+    vertices = _as_loop(loop_uv, "loop_uv")
+    lower, upper = vertices.min(axis=0), vertices.max(axis=0)
+    inside = np.zeros(len(query), dtype=bool)
+    if upper[1] <= lower[1]:
+        return inside
+    # Relative to the loop: crossing abscissae lose digits at UTM offsets.
+    origin = 0.5 * (lower + upper)
+    lower, upper = lower - origin, upper - origin
+    a = vertices - origin
+    b = np.roll(a, -1, axis=0)
+    candidates = np.flatnonzero(np.all((query - origin >= lower) & (query - origin <= upper), axis=1))
+    px, py = (query[candidates] - origin).T
+
+    # An edge straddles py when min(y) <= py < max(y); binning with the same
+    # monotone arithmetic keeps every straddling edge in the point's bin.
+    n_bins = len(a)
+    height = (upper[1] - lower[1]) / n_bins
+
+    def bin_of(y):
+        return np.clip(np.floor((y - lower[1]) / height), 0, n_bins - 1).astype(np.int64)
+
+    first_bin = bin_of(np.minimum(a[:, 1], b[:, 1]))
+    spans = bin_of(np.maximum(a[:, 1], b[:, 1])) - first_bin + 1
+    entry_edge = np.repeat(np.arange(len(a)), spans)
+    entry_bin = np.repeat(first_bin, spans) + _ramps(spans)
+    order = np.argsort(entry_bin, kind="stable")
+    entry_edge = entry_edge[order]
+    bin_start = np.searchsorted(entry_bin[order], np.arange(n_bins + 1))
+
+    point_bin = bin_of(py)
+    per_point = bin_start[point_bin + 1] - bin_start[point_bin]
+    bounds = np.searchsorted(np.cumsum(per_point), np.arange(0, per_point.sum(), _CHUNK_PAIRS), side="right")
+    for lo, hi in zip(bounds, np.append(bounds[1:], len(candidates))):
+        owner = np.repeat(np.arange(lo, hi), per_point[lo:hi])
+        edge = entry_edge[np.repeat(bin_start[point_bin[lo:hi]], per_point[lo:hi]) + _ramps(per_point[lo:hi])]
+        ay, by = a[edge, 1], b[edge, 1]
+        straddles = (ay > py[owner]) != (by > py[owner])
+        dy = np.where(straddles, by - ay, 1.0)
+        crossing_x = a[edge, 0] + (py[owner] - ay) * (b[edge, 0] - a[edge, 0]) / dy
+        crosses = straddles & (px[owner] < crossing_x)
+        counts = np.bincount(owner[crosses] - lo, minlength=hi - lo)
+        inside[candidates[lo:hi]] = counts % 2 == 1
+    return inside
+
+
+def _ramps(lengths: np.ndarray) -> np.ndarray:
+    """``0, 1, .., l-1`` for each ``l`` in ``lengths``, concatenated."""
+    return np.arange(lengths.sum()) - np.repeat(np.cumsum(lengths) - lengths, lengths)
+
+
+def _reach(vertices: np.ndarray, scale: float, step: int) -> np.ndarray:
+    """Offset from each vertex to the first loop point at distance ``scale``, walking ``step`` (+1 or -1).
+
+    Walking stops at the first crossing of the circle of radius ``scale``, so
+    a notch narrower and shallower than ``scale`` is stepped over.  Where the
+    loop never leaves the circle within half its vertices, the vertex half
+    way round is used.
+    """
+    k = len(vertices)
+    limit = max(1, k // 2)
+    rows = np.arange(k)
+    reached = np.zeros_like(vertices)
+    inner = vertices.copy()  # last vertex seen inside the circle
+    pending = rows
+    for first in range(1, limit + 1, _REACH_BLOCK):
+        offsets = np.arange(first, min(first + _REACH_BLOCK, limit + 1))
+        ring = vertices[np.mod(pending[:, None] + step * offsets, k)]
+        outside = np.linalg.norm(ring - vertices[pending, None], axis=2) >= scale
+        hit = outside.any(axis=1)
+        col = outside.argmax(axis=1)[hit]
+        inside_pt = np.where((col > 0)[:, None], ring[hit, np.maximum(col - 1, 0)], inner[pending[hit]])
+        # The crossing on segment inside_pt -> outside_pt, from |a + t e| = scale.
+        a = inside_pt - vertices[pending[hit]]
+        e = ring[hit, col] - inside_pt
+        qa = np.einsum("ij,ij->i", e, e)
+        qb = np.einsum("ij,ij->i", a, e)
+        qc = np.einsum("ij,ij->i", a, a) - scale**2
+        root = np.sqrt(np.maximum(qb * qb - qa * qc, 0.0))
+        t = np.divide(root - qb, qa, out=np.ones_like(qa), where=qa > 0)
+        reached[pending[hit]] = a + np.clip(t, 0.0, 1.0)[:, None] * e
+        inner[pending[~hit]] = ring[~hit, -1]
+        pending = pending[~hit]
+        if not len(pending):
+            break
+    reached[pending] = inner[pending] - vertices[pending]
+    return reached
+
+
+def _interior_angles(vertices: np.ndarray, scale: float) -> np.ndarray:
+    """Interior angle (degrees, 0..360 for a CCW loop) at each vertex, between the chords of length ``scale``."""
+    ahead = _reach(vertices, scale, 1)
+    back = _reach(vertices, scale, -1)
+    cross = ahead[:, 0] * back[:, 1] - ahead[:, 1] * back[:, 0]
+    dot = np.einsum("ij,ij->i", ahead, back)
+    return np.mod(np.degrees(np.arctan2(cross, dot)), 360.0)
+
+
+def _window_minima(values: np.ndarray, arc: np.ndarray, total: float, half_width: float) -> np.ndarray:
+    """Whether each vertex has the smallest value (ties: smallest index) within ``half_width`` arc length."""
+    k = len(values)
+    rank = np.empty(k, dtype=np.int64)
+    rank[np.lexsort((np.arange(k), values))] = np.arange(k)
+    extended = np.concatenate([arc - total, arc, arc + total])
+    lo = np.searchsorted(extended, arc - half_width, side="left")
+    hi = np.searchsorted(extended, arc + half_width, side="right")
+    columns = lo[:, None] + np.arange(int((hi - lo).max()))
+    window = np.where(columns < hi[:, None], rank[np.mod(columns, k)], k)
+    return rank == window.min(axis=1)
+
+
+def corners(loop_uv, *, max_angle: float = 135.0, scale: float | None = None) -> np.ndarray:
+    """Corner vertices of a closed 2D loop.
+
+    The interior angle at a vertex is measured between the chords to the
+    first points of the loop at distance ``scale`` before and after it.  This
+    averages out the zig-zag of loops traced through noisy point clouds and
+    steps over notches smaller than ``scale``.  Among vertices closer than
+    ``scale`` along the loop only the sharpest is kept, so one geometric
+    corner gives one index (and corners closer than ``scale`` merge).
+
+    Parameters
+    ----------
+    loop_uv : (k, 2) float
+        Ordered closed loop, counter-clockwise (a clockwise loop is measured
+        as its reverse, so interior angles stay interior).
+    max_angle : float
+        Vertices whose interior angle is below this (degrees) are corners.
+        Reflex vertices (above 180) never are.
+    scale : float, optional
+        Chord length of the angle measurement, in model units.  By default
+        :data:`CORNER_SCALE_EDGES` (4) median edge lengths, at most 1/8 of
+        the loop length; for loops of fewer than
+        :data:`COARSE_LOOP_VERTICES` (16) vertices, taken as exact polygons,
+        half the shortest edge, which measures the true vertex angles.  Pass
+        it explicitly for a loop that mixes long edges and short real
+        features, or a smaller one for a clean (e.g. resampled) loop.  At most
+        half the loop length.
+
+    Returns
+    -------
+    (c,) int64
+        Indices into ``loop_uv`` of the corners, increasing.
+    """
+    vertices = _as_loop(loop_uv, "loop_uv")
+    vertices = vertices - vertices.mean(axis=0)
+    if not 0 < max_angle <= 360:
+        raise InputError(f"max_angle must be in (0, 360] degrees, got {max_angle!r}")
+    edges, cumulative = _arc_lengths(np.vstack([vertices, vertices[:1]]))
+    total = cumulative[-1]
+    if total <= 0:
+        raise InputError(f"loop_uv has zero length (all {len(vertices)} vertices coincide); it has no corners")
+    if scale is None:
+        if len(vertices) < COARSE_LOOP_VERTICES:
+            scale = 0.5 * edges[edges > 0].min()
+        else:
+            scale = min(CORNER_SCALE_EDGES * float(np.median(edges)), total / 8)
+    scale = min(_as_length(scale, "scale"), total / 2)
+
+    angles = _interior_angles(vertices, scale)
+    if loop_area(vertices) < 0:
+        angles = 360.0 - angles
+    sharpest = _window_minima(angles, cumulative[:-1], total, CORNER_WINDOW * scale)
+    return np.flatnonzero(sharpest & (angles < max_angle)).astype(np.int64)
