@@ -256,7 +256,7 @@ def _check_horizon_crossings(lines, sheets, box, origin, tol: Tolerance) -> None
 
 
 def _remesh(sheet, index: int, lines, outline_corners: np.ndarray, min_angle: float, tol: Tolerance):
-    outline = plc.outline_polygon(sheet.to_uv(outline_corners), sheet.length)
+    outline = sheet.outline(outline_corners, sheet.length)
     uv, xyz, segments = plc.surface_constraints(lines, index, sheet.to_uv, outline)
     tri_uv, triangles = surface.triangulate(uv, segments, length=sheet.length, min_angle=min_angle,
                                             snap=tol.quantize, name=sheet.name)
@@ -338,13 +338,13 @@ def _fit_report(fit: dict, points, faces) -> dict:
     area = plc.triangle_areas(points, faces)
     outside = ~boundary.points_in_loop(centroid_uv, fit["data_loop"])
     vertex_uv = sheet.to_uv(points[np.unique(faces)]) if len(faces) else np.zeros((0, 2))
-    reach = float(sheet.height.distance_to_data(vertex_uv).max()) if len(vertex_uv) else 0.0
+    reach = float(sheet.distance_to_data(vertex_uv).max()) if len(vertex_uv) else 0.0
     total = float(area.sum()) or 1.0
     extension_area = float(area[outside].sum())
     return {
         "points": fit["points"], "duplicates_merged": fit["duplicates"]["merged"],
         "planarity_ratio": fit["planarity"], "point_spacing": fit["spacing"],
-        "boundary": fit["boundary"], "unfold": "pca", "interpolation": sheet.height.method,
+        "boundary": fit["boundary"], "unfold": sheet.unfold, "interpolation": sheet.height.method,
         "extension": {"extended": bool(extension_area > 1e-3 * total), "area": extension_area,
                       "fraction": extension_area / total, "max_distance_to_data": reach},
     }

@@ -6,33 +6,7 @@ import numpy as np
 
 from foldmesh.plc.assemble import unique_rows
 
-__all__ = ["surface_constraints", "outline_polygon", "inside_box"]
-
-
-def outline_polygon(corners_uv: np.ndarray, length: float) -> np.ndarray:
-    """A convex outer outline around projected points, resampled at ``length``.
-
-    Parameters
-    ----------
-    corners_uv : (n, 2) float
-        Points to enclose (the projected corners of the grown domain box).
-    length : float
-
-    Returns
-    -------
-    (k, 2) float
-        Counter-clockwise loop, no repeated first point.
-    """
-    from scipy.spatial import ConvexHull
-
-    hull = corners_uv[ConvexHull(corners_uv).vertices]
-    nxt = np.roll(hull, -1, axis=0)
-    pieces = []
-    for a, b in zip(hull, nxt):
-        count = max(int(np.ceil(np.linalg.norm(b - a) / length)), 1)
-        t = np.arange(count)[:, None] / count
-        pieces.append(a + t * (b - a))
-    return np.vstack(pieces)
+__all__ = ["surface_constraints", "inside_box"]
 
 
 def surface_constraints(lines, surface: int, to_uv, outline_uv: np.ndarray):

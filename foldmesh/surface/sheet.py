@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial import ConvexHull
 
 from foldmesh.datatypes import PlaneFrame
 from foldmesh.surface.interpolate import HeightField
@@ -50,6 +51,30 @@ class Sheet:
         uv = np.asarray(uv, dtype=float)
         w = self.height(uv) if self.height is not None else np.zeros(len(uv))
         return self.frame.to_model(np.column_stack([uv, w]))
+
+    #: How the parameter plane was made, for summary.json.
+    unfold = "pca"
+
+    def distance_to_data(self, uv: np.ndarray) -> np.ndarray:
+        """Distance in the parameter plane from each (m, 2) point to the nearest data point; 0 for planar sheets."""
+        uv = np.asarray(uv, dtype=float)
+        return self.height.distance_to_data(uv) if self.height is not None else np.zeros(len(uv))
+
+    def outline(self, corners: np.ndarray, length: float) -> np.ndarray:
+        """The closed outer outline of the region to triangulate, in the parameter plane.
+
+        The convex hull of the projected ``corners`` (k, 3) (the grown domain
+        box), resampled at ``length``; counter-clockwise, first point not
+        repeated.  Every intersection line of the sheet lies inside it.
+        """
+        uv = self.to_uv(corners)
+        hull = uv[ConvexHull(uv).vertices]
+        nxt = np.roll(hull, -1, axis=0)
+        pieces = []
+        for a, b in zip(hull, nxt):
+            count = max(int(np.ceil(np.linalg.norm(b - a) / length)), 1)
+            pieces.append(a + np.arange(count)[:, None] / count * (b - a))
+        return np.vstack(pieces)
 
     def working_mesh(self, corners: np.ndarray, spacing: float) -> tuple[np.ndarray, np.ndarray]:
         """A grid mesh of the sheet covering the projection of ``corners`` (k, 3).
