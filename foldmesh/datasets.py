@@ -205,3 +205,132 @@ def write_model(model: Model, directory) -> Path:
     path = directory / "model.toml"
     path.write_text("\n".join(lines))
     return path
+
+
+def dying_fault_model(
+    *,
+    refine_length: float = 100.0,
+    tip_y: float = 900.0,
+    spacing: float = 25.0,
+    seed: int = 0,
+) -> tuple[Model, Truth]:
+    """Two horizons cut by a fault that dies out inside the box (the paper's "dying fault").
+
+    The fault is the plane ``x = 1000 + cot(70 deg) (z + 500)``; its data cover
+    ``y < tip_y`` only, so its tip line crosses the box from bottom to top and
+    the horizons continue unbroken beyond it.  The fault data are a grid in
+    the fault plane that includes its edges, so the patch area is exact.
+    """
+    box = Box((0.0, 0.0, -1000.0), (2000.0, 1500.0, 0.0))
+    horizons = (Horizon("H1", -650.0, 60.0, 15.0, 1000.0, 1000.0, 1500.0),
+                Horizon("H2", -350.0, 60.0, 15.0, 1000.0, 1000.0, 1500.0))
+    fault = Fault("F1", 1000.0, 750.0, -500.0, 0.0, 1 / np.tan(np.radians(70)))
+    model, truth = layered_model(box=box, horizons=horizons, fault=None, refine_length=refine_length,
+                                 points_per_surface=1500, noise=1.0, seed=seed, name="dying_fault")
+    y = np.arange(-100.0, tip_y + 1e-9, spacing)
+    z = np.arange(-1100.0, 100.0 + 1e-9, spacing)
+    yy, zz = np.meshgrid(y, z, indexing="ij")
+    pts = np.column_stack([fault(yy.ravel(), zz.ravel()), yy.ravel(), zz.ravel()])
+    surfaces = model.surfaces + (SurfaceSpec("F1", role="fault", extend=False, data=PointCloud(pts, "F1")),)
+    areas = dict(truth.surface_areas)
+    areas["F1"] = tip_y * 1000.0 * float(np.sqrt(1 + fault.b**2))
+    from dataclasses import replace
+
+    return replace(model, surfaces=surfaces), Truth(box, horizons, fault, truth.unit_volumes, areas)
+
+
+def fault_offset_model(
+    *,
+    refine_length: float = 100.0,
+    throw: float = 120.0,
+    points_per_surface: int = 800,
+    seed: int = 0,
+) -> tuple[Model, Truth, dict]:
+    """Flat horizons displaced by a normal fault (the paper's "fault offset" benchmark).
+
+    The fault is the plane ``x = 1000 + cot(60 deg) (z + 500)``; west of it
+    (footwall) the horizons lie at z = -700 and -400, east of it (hanging wall)
+    ``throw`` lower.  Each horizon is two patches (``H1_fw``, ``H1_hw``, ...)
+    whose data stop 30 m short of the fault; the pipeline extends them to it
+    and clips them there.  Units share a material on both sides.
+
+    Returns
+    -------
+    model, truth
+    side_volumes : dict
+        (unit name, "fw" or "hw") -> analytic volume.
+    """
+    rng = np.random.default_rng(seed)
+    box = Box((0.0, 0.0, -1000.0), (2000.0, 1500.0, 0.0))
+    b = 1 / np.tan(np.radians(60))
+    fault = Fault("F", 1000.0, 750.0, -500.0, 0.0, b)
+    levels = {"fw": (-700.0, -400.0), "hw": (-700.0 - throw, -400.0 - throw)}
+    surfaces = []
+    for side, zs in levels.items():
+        for k, z in enumerate(zs):
+            xy = rng.random((points_per_surface, 2)) * [2000.0, 1500.0]
+            gap = xy[:, 0] - fault(xy[:, 1], np.full(len(xy), z))
+            xy = xy[(gap < -30) if side == "fw" else (gap > 30)]
+            pts = np.column_stack([xy, z + 0.5 * rng.standard_normal(len(xy))])
+            surfaces.append(SurfaceSpec(f"H{k + 1}_{side}", data=PointCloud(pts)))
+    y = rng.random(points_per_surface) * 1500.0
+    z = -1000.0 + rng.random(points_per_surface) * 1000.0
+    surfaces.append(SurfaceSpec("F", role="fault", data=PointCloud(np.column_stack([fault(y, z), y, z]))))
+    names = ("Lower", "Middle", "Upper")
+    side_volumes = {}
+    for side, zs in levels.items():
+        bounds = (-1000.0,) + zs + (0.0,)
+        for name, z1, z2 in zip(names, bounds[:-1], bounds[1:]):
+            # West of the fault at height z the width is x_f(z); integrate over z.
+            west = 1500.0 * (1000.0 * (z2 - z1) + b * ((z2 + 500.0) ** 2 - (z1 + 500.0) ** 2) / 2)
+            side_volumes[(name, side)] = west if side == "fw" else 1500.0 * 2000.0 * (z2 - z1) - west
+    seeds = {}
+    for name, k in zip(names, range(3)):
+        fw = (-1000.0,) + levels["fw"] + (0.0,)
+        hw = (-1000.0,) + levels["hw"] + (0.0,)
+        seeds[name] = ((300.0, 750.0, 0.5 * (fw[k] + fw[k + 1])), (1800.0, 750.0, 0.5 * (hw[k] + hw[k + 1])))
+    units = tuple(UnitSpec(name, k, seeds[name]) for k, name in enumerate(names))
+    volumes = {name: side_volumes[(name, "fw")] + side_volumes[(name, "hw")] for name in names}
+    model = Model("fault_offset", tuple(surfaces), domain=box, units=units,
+                  mesh=MeshOptions(refine_length=refine_length))
+    return model, Truth(box, (), fault, volumes, {}), side_volumes
+
+
+def fracture_well_model(
+    *,
+    refine_length: float = 150.0,
+    fracture_length: float = 25.0,
+    spacing: float = 10.0,
+    seed: int = 0,
+) -> tuple[Model, Truth]:
+    """Hydraulic fractures crossed by a deviated well in a km-scale box, with one horizon.
+
+    Four vertical fractures (200 m x 200 m, planes x = 900 ... 1500) with a
+    fine local refine length; the well descends from the top to 600 m depth
+    and runs horizontally through all fractures.
+    """
+    from foldmesh.datatypes import Polyline
+    from foldmesh.model import WellSpec
+
+    box = Box((0.0, 0.0, -1000.0), (2000.0, 1500.0, 0.0))
+    horizon = Horizon("Top_reservoir", -350.0, 40.0, 10.0, 1000.0, 1000.0, 1500.0)
+    model, truth = layered_model(box=box, horizons=(horizon,), fault=None, refine_length=refine_length,
+                                 points_per_surface=1200, noise=0.5, seed=seed, name="fracture_well")
+    y = np.arange(650.0, 850.0 + 1e-9, spacing)
+    z = np.arange(-700.0, -500.0 + 1e-9, spacing)
+    yy, zz = np.meshgrid(y, z, indexing="ij")
+    surfaces = list(model.surfaces)
+    areas = dict(truth.surface_areas)
+    for k, x in enumerate((900.0, 1100.0, 1300.0, 1500.0)):
+        pts = np.column_stack([np.full(yy.size, x), yy.ravel(), zz.ravel()])
+        name = f"Frac{k + 1}"
+        surfaces.append(SurfaceSpec(name, role="fault", extend=False, refine_length=fracture_length,
+                                    data=PointCloud(pts, name)))
+        areas[name] = 200.0 * 200.0
+    trajectory = np.array([[300.0, 760.0, 0.0], [700.0, 760.0, -450.0], [1000.0, 760.0, -600.0],
+                           [1700.0, 760.0, -600.0]])
+    well = WellSpec("GT1", refine_length=50.0, data=Polyline(trajectory, name="GT1"))
+    from dataclasses import replace
+
+    return replace(model, surfaces=tuple(surfaces), wells=(well,)), Truth(box, (horizon,), None,
+                                                                         truth.unit_volumes, areas)

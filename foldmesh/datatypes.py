@@ -123,18 +123,24 @@ class PLC:
     triangles : (m, 3) int
     markers : (m,) int
         Facet marker (surface id) of each triangle.
+    segments : (e, 2) int
+        Edge constraints inside the volume (well segments), vertex indices.
     """
 
     vertices: np.ndarray
     triangles: np.ndarray
     markers: np.ndarray
+    segments: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), dtype=np.int64))
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "vertices", _frozen_array(self.vertices, "vertices", dtype=float, ndim=2, width=3))
         object.__setattr__(self, "triangles", _frozen_array(self.triangles, "triangles", dtype=np.int64, ndim=2, width=3))
         object.__setattr__(self, "markers", _frozen_array(self.markers, "markers", dtype=np.int64, ndim=1, width=None))
+        object.__setattr__(self, "segments", _frozen_array(self.segments, "segments", dtype=np.int64, ndim=2, width=2))
         if len(self.markers) != len(self.triangles):
             raise ValueError(f"PLC has {len(self.triangles)} triangles but {len(self.markers)} markers")
+        if self.segments.size and (self.segments.min() < 0 or self.segments.max() >= len(self.vertices)):
+            raise ValueError("PLC segments index vertices that do not exist")
 
 
 @dataclass(frozen=True)

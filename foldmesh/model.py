@@ -120,6 +120,8 @@ class SurfaceSpec:
     interpolation: str = "tps"
     refine_length: float | None = None
     smoothing: float = 0.0
+    extend: bool = True
+    bounded_by: tuple[str, ...] | None = None
     data: Any = None
 
 
@@ -163,6 +165,12 @@ class Model:
         _check_unique("unit", [u.name for u in self.units])
         if not self.surfaces:
             raise ModelError(f"model {self.name!r} has no [[surface]]: add at least one surface with a source file")
+        names = {s.name for s in self.surfaces}
+        for s in self.surfaces:
+            unknown = sorted(set(s.bounded_by or ()) - names)
+            if unknown or s.name in (s.bounded_by or ()):
+                raise ModelError(f"surface {s.name!r}: bounded_by names {unknown or [s.name]}, which is not another "
+                                 f"surface of the model; choose from {sorted(names - {s.name})}")
         ids = [u.material_id for u in self.units]
         if len(set(ids)) != len(ids):
             # Several units may not share an id: one unit already takes several seeds.
@@ -227,6 +235,8 @@ _KEYS = {
         "interpolation": str,
         "refine_length": float,
         "smoothing": float,
+        "extend": bool,
+        "bounded_by": list,
     },
     "well": {"name": str, "source": str, "refine_length": float},
     "unit": {"name": str, "material_id": int, "seed": list, "seeds": list},
@@ -362,6 +372,11 @@ def _surface(table: dict, index: int, base: Path, where: str) -> SurfaceSpec:
     label = f"{where}: surface {table['name']!r}"
     fields = dict(table)
     fields["source"] = _source(table, base, label)
+    if "bounded_by" in fields:
+        names = fields["bounded_by"]
+        if not all(isinstance(n, str) for n in names):
+            raise ModelError(f"{label} bounded_by = {names!r} must be a list of surface names")
+        fields["bounded_by"] = tuple(names)
     return SurfaceSpec(**fields)
 
 

@@ -9,7 +9,7 @@ from foldmesh.plc.assemble import unique_rows
 __all__ = ["surface_constraints", "inside_box"]
 
 
-def surface_constraints(lines, surface: int, to_uv, outline_uv: np.ndarray):
+def surface_constraints(lines, surface: int, to_uv, outline_uv: np.ndarray, points=None):
     """The planar straight-line graph of one surface.
 
     Parameters
@@ -21,6 +21,8 @@ def surface_constraints(lines, surface: int, to_uv, outline_uv: np.ndarray):
         Maps (n, 3) points of the surface to its (n, 2) parameter plane.
     outline_uv : (k, 2) float
         The closed outer outline of the triangulated region.
+    points : (q, 3) float, optional
+        Isolated vertices the triangulation must contain (well crossings).
 
     Returns
     -------
@@ -38,6 +40,8 @@ def surface_constraints(lines, surface: int, to_uv, outline_uv: np.ndarray):
         seg_blocks.append(np.column_stack([idx, np.roll(idx, -1)]) if line.closed else np.column_stack([idx[:-1], idx[1:]]))
         blocks.append(line.points)
         offset += n
+    if points is not None and len(points):
+        blocks.append(np.asarray(points, dtype=float))
     xyz = np.vstack(blocks) if blocks else np.zeros((0, 3))
     # Lines meet at triple points with identical coordinates: one vertex each.
     xyz, inverse = unique_rows(xyz)

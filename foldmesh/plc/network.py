@@ -18,7 +18,7 @@ import numpy as np
 
 from foldmesh.plc.intersect import chain_segments, intersect_meshes
 
-__all__ = ["Line", "intersection_lines", "insert_triple_points", "resample_lines", "segment_crossings"]
+__all__ = ["Line", "intersection_lines", "insert_triple_points", "resample_lines", "segment_crossings", "loop_lines"]
 
 log = logging.getLogger(__name__)
 
@@ -344,3 +344,46 @@ def _resample(points: np.ndarray, closed: bool, fixed: np.ndarray, length: float
             # A closed loop needs at least three nodes to stay a loop.
             return _resample(points[:-1], True, np.array([0]), np.linalg.norm(np.diff(points, axis=0), axis=1).sum() / 3.01)
     return result, fixed_out
+
+
+def loop_lines(lines: list[Line], rings: dict[int, list[np.ndarray]], *, tol: float) -> tuple[list[Line], dict]:
+    """The boundary loops of finite sheets as closed lines, with the ends of lines that stop on them.
+
+    A line between a finite sheet ``k`` and another surface ends where it
+    leaves ``k``: on one of ``k``'s loops.  That end point becomes a fixed
+    node of the loop, so the loop, the line and the other surface share it.
+
+    Parameters
+    ----------
+    lines : list of Line
+    rings : dict
+        Sheet index -> its loops (k, 3), outer first.
+    tol : float
+        End points within this distance of a loop lie on it.
+
+    Returns
+    -------
+    loops : list of Line
+        Closed lines with ``pair == (k, k)``.
+    ends : dict
+        Sheet index -> number of line ends on its loops (free tips and walls).
+    """
+    out, ends = [], {}
+    for k, loops in rings.items():
+        points = [line.points[[0, -1]] for line in lines if k in line.pair and not line.closed]
+        points = np.vstack(points) if points else np.zeros((0, 3))
+        count = 0
+        for loop in loops:
+            segs = _segments(loop, True)
+            d = segs[:, 1] - segs[:, 0]
+            inserts = []
+            for p in points:
+                t = np.clip(np.einsum("ij,ij->i", p - segs[:, 0], d) / np.einsum("ij,ij->i", d, d), 0, 1)
+                dist = np.linalg.norm(segs[:, 0] + t[:, None] * d - p, axis=1)
+                i = int(np.argmin(dist))
+                if dist[i] <= tol:
+                    inserts.append((i, float(t[i]), p))
+            count += len(inserts)
+            out.append(_insert(Line((k, k), loop, True, np.zeros(0, dtype=np.int64)), inserts, tol))
+        ends[k] = count
+    return out, ends

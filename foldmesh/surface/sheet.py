@@ -9,7 +9,7 @@ from scipy.spatial import ConvexHull
 
 from foldmesh.datatypes import PlaneFrame
 from foldmesh.surface.interpolate import HeightField
-from foldmesh.surface.triangulate import grid_mesh
+from foldmesh.surface.triangulate import grid_mesh, triangulate
 
 __all__ = ["Sheet", "box_face_sheets", "BOX_FACE_NAMES"]
 
@@ -33,6 +33,11 @@ class Sheet:
         Height above the plane; ``None`` for a planar sheet.
     length : float
         Target edge length.
+    loops : tuple of (k, 3) float
+        The surface's own closed boundary loops (outer first, then holes) for
+        a surface that is not extended to the domain walls — a fault that dies
+        out inside the volume, a fracture patch.  Empty: the sheet extends
+        past the walls and is clipped by them.
     """
 
     name: str
@@ -41,6 +46,12 @@ class Sheet:
     frame: PlaneFrame
     height: HeightField | None
     length: float
+    loops: tuple = ()
+
+    @property
+    def finite(self) -> bool:
+        """Whether the sheet ends at its own boundary instead of at the walls."""
+        return len(self.loops) > 0
 
     def to_uv(self, points: np.ndarray) -> np.ndarray:
         """(n, 3) model points -> (n, 2) parameter coordinates."""
@@ -55,6 +66,16 @@ class Sheet:
     #: How the parameter plane was made, for summary.json.
     unfold = "pca"
 
+    def offset(self, points: np.ndarray) -> np.ndarray:
+        """Signed height of (n, 3) points above the sheet along its normal, shape (n,).
+
+        Its sign tells on which side of the sheet a point lies (hanging wall or
+        footwall of a fault).
+        """
+        local = self.frame.to_local(points)
+        w = self.height(local[:, :2]) if self.height is not None else 0.0
+        return local[:, 2] - w
+
     def distance_to_data(self, uv: np.ndarray) -> np.ndarray:
         """Distance in the parameter plane from each (m, 2) point to the nearest data point; 0 for planar sheets."""
         uv = np.asarray(uv, dtype=float)
@@ -68,24 +89,41 @@ class Sheet:
         repeated.  Every intersection line of the sheet lies inside it.
         """
         uv = self.to_uv(corners)
-        hull = uv[ConvexHull(uv).vertices]
-        nxt = np.roll(hull, -1, axis=0)
-        pieces = []
-        for a, b in zip(hull, nxt):
-            count = max(int(np.ceil(np.linalg.norm(b - a) / length)), 1)
-            pieces.append(a + np.arange(count)[:, None] / count * (b - a))
-        return np.vstack(pieces)
+        return _subdivide(uv[ConvexHull(uv).vertices], length)
+
+    def rings(self, spacing: float) -> list[np.ndarray]:
+        """The loops of a finite sheet, each subdivided at ``spacing``: list of (k, 3) points.
+
+        They are exactly the boundary of :meth:`working_mesh`, so intersection
+        lines of the working mesh end on their edges.
+        """
+        return [self.lift(_subdivide(self.to_uv(loop), spacing)) for loop in self.loops]
 
     def working_mesh(self, corners: np.ndarray, spacing: float) -> tuple[np.ndarray, np.ndarray]:
         """A grid mesh of the sheet covering the projection of ``corners`` (k, 3).
 
         Planar sheets need only two triangles, curved ones a grid of ``spacing``.
         """
+        if self.finite:
+            ring = _subdivide(self.to_uv(self.loops[0]), spacing)
+            index = np.arange(len(ring))
+            uv, triangles = triangulate(ring, np.column_stack([index, np.roll(index, -1)]), length=spacing,
+                                        min_angle=20.0, name=self.name)
+            return self.lift(uv), triangles
         uv = self.to_uv(corners)
         lower, upper = uv.min(axis=0), uv.max(axis=0)
         step = spacing if self.height is not None else float(np.max(upper - lower))
         grid_uv, triangles = grid_mesh(lower, upper, step)
         return self.lift(grid_uv), triangles
+
+
+def _subdivide(loop: np.ndarray, length: float) -> np.ndarray:
+    """Split every edge of a closed (k, 2) loop into equal parts no longer than ``length``."""
+    nxt = np.roll(loop, -1, axis=0)
+    counts = np.maximum(np.ceil(np.linalg.norm(nxt - loop, axis=1) / length).astype(int), 1)
+    owner = np.repeat(np.arange(len(loop)), counts)
+    t = (np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)) / np.repeat(counts, counts)
+    return loop[owner] + t[:, None] * (nxt[owner] - loop[owner])
 
 
 def box_face_sheets(lower, upper, *, first_marker: int, length: float) -> list[Sheet]:

@@ -11,14 +11,21 @@ import sys
 import numpy as np
 
 
-def run(vertices: np.ndarray, triangles: np.ndarray, markers: np.ndarray, switches: str) -> dict:
-    """Tetrahedralize a triangle PLC with tetgenpy; returns plain arrays."""
+def run(vertices: np.ndarray, triangles: np.ndarray, markers: np.ndarray, switches: str,
+        segments: np.ndarray | None = None) -> dict:
+    """Tetrahedralize a triangle PLC with tetgenpy; returns plain arrays.
+
+    ``segments`` (e, 2) are edge constraints (wells): TetGen takes them as
+    facets made of one two-vertex polygon each.
+    """
     import tetgenpy
 
     plc = tetgenpy.PLC()
     plc.add_points(vertices)
     for marker in np.unique(markers):
         plc.add_facets(triangles[markers == marker].tolist(), facet_id=int(marker))
+    if segments is not None and len(segments):
+        plc.add_facets(np.asarray(segments).tolist(), facet_id=int(markers.max(initial=0)) + 1)
     out = tetgenpy.tetrahedralize(switches, plc.to_tetgenio())
     return {
         "points": np.asarray(out.points(), dtype=float),
@@ -33,7 +40,7 @@ def run(vertices: np.ndarray, triangles: np.ndarray, markers: np.ndarray, switch
 def main(argv: list[str]) -> int:
     source, target = argv
     with np.load(source) as data:
-        result = run(data["vertices"], data["triangles"], data["markers"], str(data["switches"]))
+        result = run(data["vertices"], data["triangles"], data["markers"], str(data["switches"]), data["segments"])
     np.savez(target, **result)
     return 0
 

@@ -72,7 +72,7 @@ def tetrahedralize(
     # Steiner point positions are not, and UTM offsets waste digits.
     center = 0.5 * (plc.vertices.min(axis=0) + plc.vertices.max(axis=0))
     local = plc.vertices - center
-    args = (snap(local) if snap is not None else local, plc.triangles, plc.markers, switches)
+    args = (snap(local) if snap is not None else local, plc.triangles, plc.markers, switches, plc.segments)
     log.info("TetGen %s on %d vertices, %d triangles", switches, len(plc.vertices), len(plc.triangles))
     result = _run_isolated(*args) if isolate else _tetgen_worker.run(*args)
     if len(result["tets"]) == 0:
@@ -82,11 +82,12 @@ def tetrahedralize(
     return result
 
 
-def _run_isolated(vertices, triangles, markers, switches: str) -> dict[str, np.ndarray]:
+def _run_isolated(vertices, triangles, markers, switches: str, segments) -> dict[str, np.ndarray]:
     """TetGen in a fresh interpreter, talking through .npz files."""
     with tempfile.TemporaryDirectory(prefix="foldmesh-tetgen-") as tmp:
         source, target = Path(tmp) / "plc.npz", Path(tmp) / "mesh.npz"
-        np.savez(source, vertices=vertices, triangles=triangles, markers=markers, switches=switches)
+        np.savez(source, vertices=vertices, triangles=triangles, markers=markers, switches=switches,
+                 segments=segments)
         proc = subprocess.run([sys.executable, "-m", "foldmesh.volume._tetgen_worker", str(source), str(target)],
                               capture_output=True, text=True, cwd=tmp)
         if proc.returncode != 0 or not target.exists():

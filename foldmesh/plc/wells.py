@@ -1,0 +1,177 @@
+"""Wells as 1D constraints: where they cross surfaces, and their nodes."""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["segment_triangle_crossings", "insert_nodes"]
+
+
+def segment_triangle_crossings(points: np.ndarray, vertices: np.ndarray, faces: np.ndarray, *, tol: float) -> np.ndarray:
+    """Where a polyline pierces a triangle mesh.
+
+    Parameters
+    ----------
+    points : (p, 3) float
+        The polyline (a well trajectory).
+    vertices : (n, 3) float
+    faces : (m, 3) int
+    tol : float
+        Absolute tolerance; crossings closer than this along the polyline are
+        one crossing.
+
+    Returns
+    -------
+    (c, 5) float
+        Rows ``(segment, t, x, y, z)``: segment ``i`` from ``points[i]`` to
+        ``points[i + 1]`` at parameter ``t`` in [0, 1], ordered along the line.
+    """
+    a, b = points[:-1], points[1:]
+    tri = vertices[faces]
+    lo, hi = tri.min(axis=1) - tol, tri.max(axis=1) + tol
+    rows = []
+    # One pass per well segment (a well has tens to hundreds), vectorised over triangles.
+    for i, (p, q) in enumerate(zip(a, b)):
+        cand = np.flatnonzero(np.all((np.maximum(p, q) >= lo) & (np.minimum(p, q) <= hi), axis=1))
+        if len(cand) == 0:
+            continue
+        t, hit = _moller_trumbore(p, q - p, tri[cand], tol)
+        ts = np.sort(t[hit])
+        # A crossing through a shared edge or vertex is found in every triangle there.
+        ts = ts[np.concatenate([[True], np.diff(ts) * np.linalg.norm(q - p) > tol])] if len(ts) else ts
+        rows.extend((i, float(s), *(p + s * (q - p))) for s in ts)
+    rows.sort(key=lambda r: (r[0], r[1]))
+    return np.array(rows, dtype=float).reshape(-1, 5)
+
+
+def _moller_trumbore(origin, direction, tri, tol):
+    e1, e2 = tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]
+    pvec = np.cross(direction, e2)
+    det = np.einsum("ij,ij->i", e1, pvec)
+    ok = np.abs(det) > 1e-300
+    inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
+    tvec = origin - tri[:, 0]
+    u = np.einsum("ij,ij->i", tvec, pvec) * inv
+    qvec = np.cross(tvec, e1)
+    v = (qvec @ direction) * inv
+    t = np.einsum("ij,ij->i", e2, qvec) * inv
+    # Barycentric slack relative to the triangle size keeps hits on shared edges.
+    eps = tol / np.maximum(np.linalg.norm(e1, axis=1), 1e-300)
+    hit = ok & (u >= -eps) & (v >= -eps) & (u + v <= 1 + eps) & (t >= -eps) & (t <= 1 + eps)
+    return np.clip(t, 0.0, 1.0), hit
+
+
+def insert_nodes(points: np.ndarray, crossings: np.ndarray, *, tol: float) -> tuple[np.ndarray, np.ndarray]:
+    """Insert crossing points into a polyline.
+
+    Parameters
+    ----------
+    points : (p, 3) float
+    crossings : (c, 5) float
+        From :func:`segment_triangle_crossings` (any number of meshes, stacked).
+    tol : float
+        A crossing within ``tol`` of an existing node replaces it.
+
+    Returns
+    -------
+    points : (q, 3) float
+    fixed : (f,) int
+        Indices of the crossings and of both end points.
+    """
+    position = np.arange(len(points), dtype=float)
+    pts = points.copy()
+    is_fixed = np.zeros(len(points), dtype=bool)
+    is_fixed[[0, -1]] = True
+    new_pos, new_pts = [], []
+    seg_len = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    for seg, t, *xyz in crossings:
+        seg = int(seg)
+        if t * seg_len[seg] <= tol:
+            pts[seg], is_fixed[seg] = xyz, True
+        elif (1 - t) * seg_len[seg] <= tol:
+            pts[seg + 1], is_fixed[seg + 1] = xyz, True
+        else:
+            new_pos.append(seg + t)
+            new_pts.append(xyz)
+    position = np.concatenate([position, new_pos])
+    pts = np.vstack([pts, np.array(new_pts).reshape(-1, 3)])
+    is_fixed = np.concatenate([is_fixed, np.ones(len(new_pos), dtype=bool)])
+    order = np.argsort(position, kind="stable")
+    return pts[order], np.flatnonzero(is_fixed[order])
+
+
+def well_nodes(points: np.ndarray, meshes, accept, *, lower, upper, length: float, tol: float):
+    """Nodes of one well inside the domain, with its surface crossings as fixed nodes.
+
+    Parameters
+    ----------
+    points : (p, 3) float
+        The trajectory.
+    meshes : list of (vertices, faces)
+        Working meshes of the surfaces.
+    accept : callable
+        ``accept(k, points (c, 3)) -> (c,) bool``: whether crossings with
+        surface ``k`` lie on the part of it that is kept (inside the domain,
+        on its side of a bounding fault).
+    lower, upper : (3,) float
+        The domain box; the well is clipped to it.
+    length : float
+        Target segment length.
+    tol : float
+
+    Returns
+    -------
+    pieces : list of (q, 3) float
+        Resampled node chains (one per stretch of the well inside the box).
+    crossings : dict
+        Surface index -> (c, 3) crossing points.
+    """
+    from foldmesh.plc.network import _clip, _resample
+
+    pieces, crossings = [], {}
+    for piece, _ in _clip(np.asarray(points, float), False, lower, upper):
+        found = []
+        for k, (vertices, faces) in enumerate(meshes):
+            hits = segment_triangle_crossings(piece, vertices, faces, tol=tol)
+            if len(hits):
+                hits = hits[accept(k, hits[:, 2:])]
+                if len(hits):
+                    crossings.setdefault(k, []).append(hits[:, 2:])
+                    found.append(hits)
+        hits = np.vstack(found) if found else np.zeros((0, 5))
+        hits = hits[np.lexsort((hits[:, 1], hits[:, 0]))]
+        nodes, fixed = insert_nodes(piece, hits, tol=tol)
+        resampled, _ = _resample(nodes, False, fixed, length)
+        pieces.append(resampled)
+    return pieces, {k: np.vstack(v) for k, v in crossings.items()}
+
+
+def attach_segments(vertices: np.ndarray, chains, *, tol: float) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
+    """Add well node chains to a vertex set as edge constraints.
+
+    Nodes within ``tol`` of an existing vertex (the crossing points, which are
+    vertices of the surfaces) use it; the others are appended.
+
+    Returns
+    -------
+    vertices : (n', 3) float
+    segments : (e, 2) int
+    node_ids : list of (q,) int
+        Vertex index of every node of every chain.
+    """
+    from scipy.spatial import cKDTree
+
+    tree = cKDTree(vertices)
+    extra, ids, segments = [], [], []
+    n = len(vertices)
+    for chain in chains:
+        d, nearest = tree.query(chain)
+        index = np.where(d <= tol, nearest, -1)
+        new = index < 0
+        index[new] = n + len(extra) + np.arange(int(new.sum()))
+        extra.extend(chain[new])
+        ids.append(index)
+        segments.append(np.column_stack([index[:-1], index[1:]]))
+    vertices = np.vstack([vertices, np.array(extra).reshape(-1, 3)])
+    segments = np.vstack(segments) if segments else np.zeros((0, 2), dtype=np.int64)
+    return vertices, segments, ids
