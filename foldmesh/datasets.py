@@ -15,7 +15,10 @@ import numpy as np
 from foldmesh.datatypes import PointCloud
 from foldmesh.model import Box, MeshOptions, Model, SurfaceSpec, UnitSpec
 
-__all__ = ["Horizon", "Fault", "Truth", "layered_model", "demo_model", "write_model"]
+__all__ = [
+    "Horizon", "Fault", "Truth", "layered_model", "demo_model", "dying_fault_model", "fault_offset_model",
+    "fracture_well_model", "write_model", "DEMOS",
+]
 
 
 @dataclass(frozen=True)
@@ -199,9 +202,21 @@ def write_model(model: Model, directory) -> Path:
                      f'interpolation = "{s.interpolation}"\n')
         if s.refine_length is not None:
             lines.append(f"refine_length = {s.refine_length}\n")
+        if not s.extend:
+            lines.append("extend = false\n")
+        if s.bounded_by is not None:
+            lines.append(f"bounded_by = {list(s.bounded_by)}\n".replace("'", '"'))
+    for w in model.wells:
+        path = directory / "data" / f"{w.name}.csv"
+        np.savetxt(path, w.data.points, fmt="%.17g", delimiter=",", header="x,y,z", comments="")
+        lines.append(f'[[well]]\nname = "{w.name}"\nsource = "data/{path.name}"\n')
+        if w.refine_length is not None:
+            lines.append(f"refine_length = {w.refine_length}\n")
     for u in model.units:
         lines.append(f'[[unit]]\nname = "{u.name}"\nmaterial_id = {u.material_id}\n'
                      f"seeds = {[list(p) for p in u.seeds]}\n")
+    if tuple(model.export) != ("vtu",):
+        lines.append(f"[export]\nformats = {list(model.export)!r}\n".replace("'", '"'))
     path = directory / "model.toml"
     path.write_text("\n".join(lines))
     return path
@@ -334,3 +349,13 @@ def fracture_well_model(
 
     return replace(model, surfaces=tuple(surfaces), wells=(well,)), Truth(box, (horizon,), None,
                                                                          truth.unit_volumes, areas)
+
+
+#: The demos of ``foldmesh demo NAME``: name -> (description, function returning (model, truth)).
+DEMOS = {
+    "anticline_fault": ("three anticlinal horizons cut by an inclined fault (the default)", demo_model),
+    "dying_fault": ("two horizons cut by a fault that dies out inside the box", dying_fault_model),
+    "fault_offset": ("flat horizons displaced by a normal fault, one patch per fault block",
+                     lambda **kw: fault_offset_model(**kw)[:2]),
+    "fracture_well": ("four hydraulic fractures crossed by a deviated well, one horizon", fracture_well_model),
+}

@@ -31,6 +31,7 @@ __all__ = [
     "UNFOLD_METHODS",
     "INTERPOLATIONS",
     "MESHERS",
+    "EXPORT_FORMATS",
 ]
 
 ROLES = ("horizon", "fault", "boundary")
@@ -38,7 +39,9 @@ BOUNDARY_METHODS = ("auto", "convex", "alpha", "angular_gap", "mesh")
 UNFOLD_METHODS = ("auto", "pca", "isomap")
 INTERPOLATIONS = ("tps", "idw")
 MESHERS = ("tetgen", "tetwild")
-EXPORT_FORMATS = ("vtu",)
+#: ``[export] formats``: "vtu" (mesh.vtu + surfaces.vtu, always), "exodus" (mesh.exo), "gmsh" (mesh.msh),
+#: "ogs" (ogs/<surface>.vtu boundary meshes), "stl" / "obj" (surfaces/<surface>.stl / .obj).
+EXPORT_FORMATS = ("vtu", "exodus", "gmsh", "ogs", "stl", "obj")
 
 Role = Literal["horizon", "fault", "boundary"]
 
@@ -155,11 +158,17 @@ class Model:
     wells: tuple[WellSpec, ...] = ()
     units: tuple[UnitSpec, ...] = ()
     path: Path | None = None
+    export: tuple[str, ...] = ("vtu",)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "surfaces", tuple(self.surfaces))
         object.__setattr__(self, "wells", tuple(self.wells))
         object.__setattr__(self, "units", tuple(self.units))
+        object.__setattr__(self, "export", (self.export,) if isinstance(self.export, str) else tuple(self.export))
+        unknown_formats = [f for f in self.export if f not in EXPORT_FORMATS]
+        if unknown_formats:
+            raise ModelError(f"model {self.name!r}: export formats {unknown_formats} are not available; choose from "
+                             f"{list(EXPORT_FORMATS)} (mesh.vtu, surfaces.vtu and summary.json are always written)")
         _check_unique("surface", [s.name for s in self.surfaces])
         _check_unique("well", [w.name for w in self.wells])
         _check_unique("unit", [u.name for u in self.units])
@@ -184,7 +193,7 @@ class Model:
 
     def shifted(self, offset) -> "Model":
         """The same model translated by ``offset`` (3,): for tests of scale independence."""
-        from foldmesh.datatypes import PointCloud, TriSurface
+        from foldmesh.datatypes import PointCloud, Polyline, TriSurface
 
         offset = np.asarray(offset, dtype=float)
 
@@ -193,12 +202,15 @@ class Model:
                 return PointCloud(data.points + offset, data.name)
             if isinstance(data, TriSurface):
                 return TriSurface(data.vertices + offset, data.faces, data.name)
-            raise ModelError("Model.shifted needs in-memory surface data (SurfaceSpec.data)")
+            if isinstance(data, Polyline):
+                return Polyline(data.points + offset, data.closed, data.name)
+            raise ModelError("Model.shifted needs in-memory data (SurfaceSpec.data, WellSpec.data)")
 
         return replace(
             self,
             domain=self.domain.shifted(offset) if self.domain else None,
             surfaces=tuple(replace(s, data=move(s.data)) for s in self.surfaces),
+            wells=tuple(replace(w, data=move(w.data)) for w in self.wells),
             units=tuple(replace(u, seeds=tuple(tuple(np.add(p, offset)) for p in u.seeds)) for u in self.units),
         )
 
@@ -293,7 +305,8 @@ def model_from_dict(document: dict, *, base=".", where: str = "model", path: Pat
     wells = [_well(t, i, base, where) for i, t in enumerate(_array(document, "well", where))]
     units = [_unit(t, i, where) for i, t in enumerate(_array(document, "unit", where))]
     export = _table(document, "export", where)
-    unknown_formats = sorted(set(export.get("formats", [])) - set(EXPORT_FORMATS))
+    formats = export.get("formats", ["vtu"])
+    unknown_formats = [f for f in formats if not isinstance(f, str) or f not in EXPORT_FORMATS]
     if unknown_formats:
         raise ModelError(f"{where}: [export] formats {unknown_formats} are not available; choose from "
                          f"{list(EXPORT_FORMATS)} (mesh.vtu, surfaces.vtu and summary.json are always written)")
@@ -310,7 +323,7 @@ def model_from_dict(document: dict, *, base=".", where: str = "model", path: Pat
                          "(Triangle does not terminate above about 34)")
     name = model_table.get("name", path.stem if path else "model")
     return Model(name=name, surfaces=tuple(surfaces), domain=domain, mesh=mesh, wells=tuple(wells),
-                 units=tuple(units), path=path)
+                 units=tuple(units), path=path, export=tuple(formats))
 
 
 def _table(document: dict, key: str, where: str) -> dict:

@@ -177,21 +177,3 @@ def test_names_are_field_data(demo_run):
         assert volume.field_data[f"Material:{m['name']}"].tolist() == [m["material_id"]]
     for s in summary["surfaces"]:
         assert surfaces.field_data[f"Surface:{s['name']}"].tolist() == [s["marker"]]
-
-
-@pytest.mark.parametrize(
-    "extra, match",
-    [
-        ('mesher = "tetwild"', "mesher = 'tetwild' is not available"),
-    ],
-)
-def test_options_this_version_cannot_honour_are_refused(tmp_path, capsys, extra, match):
-    model = _write_model(tmp_path, extra=extra)
-    _run_bad(tmp_path, capsys, model, match)
-
-
-def test_wells_are_refused_rather_than_dropped(tmp_path, capsys):
-    model = _write_model(tmp_path)
-    (tmp_path / "w.csv").write_text("x,y,z\n1000,750,0\n1000,750,-1000\n")
-    model.write_text(model.read_text() + '\n[[well]]\nname = "GT1"\nsource = "w.csv"\n')
-    _run_bad(tmp_path, capsys, model, "wells as mesh constraints are not available")

@@ -76,12 +76,12 @@ def insert_nodes(points: np.ndarray, crossings: np.ndarray, *, tol: float) -> tu
     -------
     points : (q, 3) float
     fixed : (f,) int
-        Indices of the crossings and of both end points.
+        Indices of the crossings and of the original vertices.
     """
     position = np.arange(len(points), dtype=float)
     pts = points.copy()
-    is_fixed = np.zeros(len(points), dtype=bool)
-    is_fixed[[0, -1]] = True
+    # Every vertex of the trajectory stays a node: it is the survey the user gave.
+    is_fixed = np.ones(len(points), dtype=bool)
     new_pos, new_pts = [], []
     seg_len = np.linalg.norm(np.diff(points, axis=0), axis=1)
     for seg, t, *xyz in crossings:
