@@ -180,9 +180,10 @@ def _units(box: Box, horizons, fault):
     return units, volumes
 
 
-def demo_model(**kwargs) -> tuple[Model, Truth]:
+def demo_model(*, refine_length: float = 100.0, points_per_surface: int = 1500, seed: int = 0,
+               **kwargs) -> tuple[Model, Truth]:
     """The embedded demo: three anticlinal horizons and one inclined fault in a 2 x 1.5 x 1 km box."""
-    return layered_model(**kwargs)
+    return layered_model(refine_length=refine_length, points_per_surface=points_per_surface, seed=seed, **kwargs)
 
 
 def write_model(model: Model, directory) -> Path:

@@ -1,0 +1,94 @@
+"""OpenGeoSys 6 boundary meshes: ``OUT/ogs/<surface>.vtu``, one per model surface.
+
+``mesh.vtu`` already is an OpenGeoSys bulk mesh (``MaterialIDs`` Int32,
+positively oriented tets).  A boundary condition or a surface-flux output
+needs a lower-dimensional mesh that points into it; measured with OGS 6.5.9:
+
+* ``bulk_node_ids`` (point data, UInt64; Int32 / Int64 are fatal for a
+  Dirichlet condition),
+* ``bulk_element_ids`` and ``bulk_face_ids`` (cell data, UInt64) for
+  surface-flux output; the face id is the local face of MeshLib's Tet
+  (:data:`foldmesh.io.sides.OGS_TET_FACES`), as OGS's ``ExtractSurface``
+  numbers it.
+
+``identifySubdomains`` writes no ``bulk_face_ids``, and for faces with tets on
+both sides ``number_bulk_elements`` instead of ``bulk_element_ids``, so
+foldmesh computes the arrays itself.  For an internal surface the bulk
+element is the tetrahedron below it (see :mod:`foldmesh.io.sides`); each
+triangle is wound as that tetrahedron's face, outward from it, as
+``ExtractSurface`` does.  ``MaterialIDs`` (Int32) of the bulk element and
+``FacetMarkers`` (Int32) are copied for convenience.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["write_boundary_meshes", "safe_file_stem"]
+
+_UNSAFE = re.compile(r"[^A-Za-z0-9_.+-]")
+
+
+def safe_file_stem(name: str) -> str:
+    """``name`` with every character other than letters, digits and ``_.+-`` replaced by ``_``."""
+    stem = _UNSAFE.sub("_", name).strip(".")
+    return stem or "_"
+
+
+def surface_file_stems(names: dict[int, str]) -> dict[int, str]:
+    """File stems per facet marker, unique: a clash after :func:`safe_file_stem` gets ``_<marker>``."""
+    stems = {m: safe_file_stem(n) for m, n in sorted(names.items())}
+    taken: dict[str, int] = {}
+    for s in stems.values():
+        taken[s.lower()] = taken.get(s.lower(), 0) + 1
+    return {m: (s if taken[s.lower()] == 1 else f"{s}_{m}") for m, s in stems.items()}
+
+
+def write_boundary_meshes(directory, points: np.ndarray, material_ids: np.ndarray, facet_markers: np.ndarray,
+                          sides, surface_names: dict[int, str]) -> list[Path]:
+    """Write one OpenGeoSys boundary mesh per facet marker into ``directory``.
+
+    Parameters
+    ----------
+    directory : path-like
+        Created if missing.
+    points : (n, 3) float
+        Nodes of the bulk mesh.
+    material_ids : (m,) int
+        Material of each bulk tetrahedron.
+    facet_markers : (k,) int
+    sides : BulkSides
+        From :func:`foldmesh.io.sides.bulk_sides` for the same faces.
+    surface_names : dict
+        Facet marker -> surface name (the file stem).
+
+    Returns
+    -------
+    list of Path
+        The files written, in marker order.
+    """
+    from foldmesh.io.output import VTK_TRIANGLE, _grid
+
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    stems = surface_file_stems({int(m): surface_names.get(int(m), f"surface_{int(m)}")
+                                for m in np.unique(facet_markers)})
+    written = []
+    for marker, stem in stems.items():
+        sel = np.flatnonzero(facet_markers == marker)
+        nodes = sides.nodes[sel]
+        bulk_nodes, local = np.unique(nodes, return_inverse=True)
+        grid = _grid(points[bulk_nodes], local.reshape(-1, 3), VTK_TRIANGLE)
+        grid.point_data["bulk_node_ids"] = bulk_nodes.astype(np.uint64)
+        bulk = sides.bulk[sel]
+        grid.cell_data["bulk_element_ids"] = bulk.astype(np.uint64)
+        grid.cell_data["bulk_face_ids"] = sides.ogs_faces[sel].astype(np.uint64)
+        grid.cell_data["MaterialIDs"] = np.asarray(material_ids)[bulk].astype(np.int32)
+        grid.cell_data["FacetMarkers"] = np.full(len(sel), marker, dtype=np.int32)
+        path = directory / f"{stem}.vtu"
+        grid.save(str(path), binary=True)
+        written.append(path)
+    return written
