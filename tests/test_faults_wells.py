@@ -180,3 +180,17 @@ def test_demos_run_from_the_command_line(tmp_path, capsys):
     assert main(["demo", "fault_offset", "-o", str(tmp_path), "-q", "--refine-length", "200"]) == 0
     assert (tmp_path / "mesh.vtu").is_file()
     assert main(["demo", "nope", "-o", str(tmp_path / "x"), "-q"]) == 2
+
+
+def test_wells_vtu_holds_the_well_as_mesh_lines(fractures, tmp_path):
+    import meshio
+
+    _, _, result = fractures
+    result.write(tmp_path)
+    wells = meshio.read(tmp_path / "wells.vtu")
+    lines = wells.cells_dict["line"]
+    assert wells.cell_data["WellIDs"][0].dtype == np.int32
+    assert np.array_equal(np.sort(lines, axis=1), np.sort(result.well_segments["GT1"], axis=1))
+    assert wells.field_data["Well:GT1"].tolist() == [0]
+    # Its points are the mesh nodes.
+    assert np.array_equal(wells.points, result.points)

@@ -17,10 +17,11 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["write_result", "write_mesh_vtu", "write_surfaces_vtu", "EXPORTERS", "Export"]
+__all__ = ["write_result", "write_mesh_vtu", "write_surfaces_vtu", "write_wells_vtu", "EXPORTERS", "Export"]
 
 VTK_TETRA = 10
 VTK_TRIANGLE = 5
+VTK_LINE = 3
 
 
 def _grid(points: np.ndarray, cells: np.ndarray, cell_type: int):
@@ -116,7 +117,7 @@ def _formats(formats) -> list[str]:
 
 
 #: What each format writes at the top of the output folder; left-overs of an older run are removed.
-_OUTPUTS = ("mesh.exo", "mesh.msh", "ogs", "surfaces")
+_OUTPUTS = ("mesh.exo", "mesh.msh", "ogs", "surfaces", "wells.vtu")
 
 
 def _move_into_place(staging: Path, outdir: Path, files: list[str]) -> list[Path]:
@@ -162,7 +163,26 @@ def export_vtu(job: Export, staging: Path) -> list[str]:
     write_mesh_vtu(staging / "mesh.vtu", result.points, result.tets, result.material_ids, job.material_names)
     write_surfaces_vtu(staging / "surfaces.vtu", result.points, result.faces, result.facet_markers,
                        result.face_tets, result.surface_names)
-    return ["mesh.vtu", "surfaces.vtu"]
+    segments = getattr(result, "well_segments", None) or {}
+    if not segments:
+        return ["mesh.vtu", "surfaces.vtu"]
+    write_wells_vtu(staging / "wells.vtu", result.points, segments)
+    return ["mesh.vtu", "surfaces.vtu", "wells.vtu"]
+
+
+def write_wells_vtu(path, points, segments: dict[str, np.ndarray]) -> None:
+    """Well segments as lines on the mesh nodes: cell array ``WellIDs`` (int32, 0.. in order).
+
+    The points are all mesh nodes, so a line's point ids are mesh node ids;
+    field data ``Well:<name>`` = ``[id]`` names them.
+    """
+    names = list(segments)
+    cells = np.vstack([segments[n] for n in names])
+    ids = np.concatenate([np.full(len(segments[n]), k, dtype=np.int32) for k, n in enumerate(names)])
+    grid = _grid(points, cells, VTK_LINE)
+    grid.cell_data["WellIDs"] = ids
+    _names_field(grid, "Well", dict(enumerate(names)))
+    grid.save(str(path), binary=True)
 
 
 def export_exodus(job: Export, staging: Path) -> list[str]:
