@@ -34,6 +34,22 @@ need_libusb() {
   exit 1
 }
 
+need_chromium() {
+  # The report test opens report.html in headless Chromium (tests only; the demo does not need it).
+  if command -v chromium >/dev/null || command -v chromium-browser >/dev/null; then return; fi
+  local install="apt-get install -y chromium"
+  if command -v apt-get >/dev/null; then
+    if [ "$(id -u)" = 0 ]; then
+      echo "installing chromium (for the HTML report test) ..." >&2
+      (apt-get update -qq && DEBIAN_FRONTEND=noninteractive $install -qq) >&2 && return
+    elif command -v sudo >/dev/null && sudo -n true 2>/dev/null; then
+      (sudo apt-get update -qq && sudo DEBIAN_FRONTEND=noninteractive $install -qq) >&2 && return
+    fi
+  fi
+  echo "chromium could not be installed automatically; the HTML report test will be skipped" >&2
+  echo "(install it with 'sudo $install' to run it; under CI=true that test fails instead)." >&2
+}
+
 setup() {
   need_python
   need_libusb
@@ -57,7 +73,7 @@ command=${1:-help}
 case "$command" in
   setup) setup ;;
   demo)  setup; exec "$VENV/bin/foldmesh" demo -o out/demo "$@" ;;
-  test)  setup; exec "$VENV/bin/python" -m pytest "$@" ;;
+  test)  setup; need_chromium; exec "$VENV/bin/python" -m pytest "$@" ;;
   bench) setup; exec "$VENV/bin/python" benchmarks/run.py "$@" ;;
   *) echo "usage: ./run.sh {demo|test|bench|setup} [options]" >&2; exit 2 ;;
 esac

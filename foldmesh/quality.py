@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["tet_volumes", "radius_edge_ratio", "dihedral_angles", "statistics", "quality_summary"]
+__all__ = ["tet_volumes", "radius_edge_ratio", "dihedral_angles", "aspect_ratio", "statistics", "quality_summary"]
 
 _EDGES = np.array([[0, 1], [0, 2], [0, 3], [1, 2], [1, 3], [2, 3]])
 
@@ -44,6 +44,22 @@ def dihedral_angles(points: np.ndarray, tets: np.ndarray) -> np.ndarray:
     other = np.array([[2, 3], [1, 3], [1, 2], [0, 3], [0, 2], [0, 1]])
     cos = -np.einsum("mkj,mkj->mk", normals[:, other[:, 0]], normals[:, other[:, 1]])
     return np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
+
+
+def aspect_ratio(points: np.ndarray, tets: np.ndarray) -> np.ndarray:
+    """Longest edge over ``2 sqrt(6)`` times the inradius (verdict's tet aspect ratio), shape (m,).
+
+    1 for the regular tetrahedron, larger is worse; ``inf`` for a flat one.
+    """
+    p = points[tets]
+    volume = np.abs(tet_volumes(points, tets))
+    faces = np.array([[1, 2, 3], [0, 3, 2], [0, 1, 3], [0, 2, 1]])
+    area = 0.5 * np.linalg.norm(np.cross(p[:, faces[:, 1]] - p[:, faces[:, 0]], p[:, faces[:, 2]] - p[:, faces[:, 0]]),
+                                axis=2).sum(axis=1)
+    longest = np.linalg.norm(p[:, _EDGES[:, 1]] - p[:, _EDGES[:, 0]], axis=2).max(axis=1)
+    with np.errstate(divide="ignore"):
+        inradius = 3.0 * volume / area
+        return np.where(volume > 0, longest / (2.0 * np.sqrt(6.0) * inradius), np.inf)
 
 
 def statistics(values: np.ndarray) -> dict[str, float]:

@@ -34,6 +34,11 @@ class Tolerance:
     grid : float
         Relative spacing of the grid that local coordinates are snapped to
         before Triangle and TetGen see them (see :meth:`snap`).
+    envelope : float
+        Relative distance that TetWild's surface may stray from the PLC
+        (fTetWild's ``epsilon``, whose default is the same 1e-3); a TetWild
+        face whose vertices and centroid are this close to a PLC facet lies on
+        it and takes its marker (see :mod:`foldmesh.volume.tetwild`).
     """
 
     scale: float
@@ -43,6 +48,7 @@ class Tolerance:
     area: float = 1e-14
     grid: float = 1e-7
     data_grid: float = 1e-6
+    envelope: float = 1e-3
 
     def __post_init__(self) -> None:
         if not np.isfinite(self.scale) or self.scale <= 0:
@@ -69,6 +75,11 @@ class Tolerance:
     def snap_distance(self) -> float:
         """Absolute distance for snapping polyline nodes and triple points."""
         return self.snap * self.scale
+
+    @property
+    def envelope_distance(self) -> float:
+        """Absolute distance TetWild's surface may stray from the PLC."""
+        return self.envelope * self.scale
 
     @property
     def min_area(self) -> float:

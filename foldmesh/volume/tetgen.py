@@ -72,13 +72,24 @@ def tetrahedralize(
     # Steiner point positions are not, and UTM offsets waste digits.
     center = 0.5 * (plc.vertices.min(axis=0) + plc.vertices.max(axis=0))
     local = plc.vertices - center
-    args = (snap(local) if snap is not None else local, plc.triangles, plc.markers, switches, plc.segments)
+    sent = snap(local) if snap is not None else local
+    args = (sent, plc.triangles, plc.markers, switches, plc.segments)
     log.info("TetGen %s on %d vertices, %d triangles", switches, len(plc.vertices), len(plc.triangles))
     result = _run_isolated(*args) if isolate else _tetgen_worker.run(*args)
     if len(result["tets"]) == 0:
         raise MeshingError("TetGen returned no tetrahedra: the PLC encloses no volume; check that the surfaces "
                            "and the domain box form closed compartments")
-    result["points"] = result["points"] + center
+    points = result["points"] + center
+    # TetGen keeps the input vertices first; give them back their exact
+    # coordinates (TetGen saw them snapped), so surfaces and wells stay exact.
+    n = len(plc.vertices)
+    moved = np.abs(points[:n] - plc.vertices).max(initial=0.0) if len(points) >= n else np.inf
+    bound = 2 * np.abs(sent - local).max(initial=0.0) + 1e-9 * np.ptp(plc.vertices, axis=0).max()
+    if moved > bound:
+        raise MeshingError(f"TetGen did not keep the {n} input vertices in place (moved by {moved:.3g}); "
+                           "the PLC has duplicate or near-duplicate vertices")
+    points[:n] = plc.vertices
+    result["points"] = points
     return result
 
 

@@ -1,0 +1,265 @@
+"""TetGen against TetWild on the same PLC: ``foldmesh compare MODEL.toml -o OUT/``.
+
+The model is meshed twice, once per mesher.  Stages 1-7 (load to assembled
+PLC) are deterministic — the input is snapped to a scale-relative grid — so
+both runs mesh the identical PLC; :func:`compare` checks that it is (``plc.identical``
+in ``compare.json``) rather than refactoring the pipeline to share it.  They
+take well under a second on the demo, against tens of seconds for TetWild.
+A model with wells is meshed by TetWild without them (it cannot keep them as
+edges), so its PLC then differs by the wells' vertices.
+"""
+
+from __future__ import annotations
+
+import datetime
+import json
+import os
+import shutil
+import tempfile
+import time
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from foldmesh.report import html
+from foldmesh.report.facts import METRICS, boundary_distance, histogram_edges, mesh_facts
+from foldmesh.report.sections import MeshData, histogram_section, quality_section, render_all, views_section
+from foldmesh.tol import Tolerance
+
+__all__ = ["compare", "Comparison", "write_comparison", "VOLUME_TOLERANCE", "COMPARED"]
+
+VOLUME_TOLERANCE = 0.005  # largest relative difference of per-material volumes that counts as agreement
+COMPARED = {"tetgen": "TetGen", "tetwild": "TetWild"}
+
+
+@dataclass
+class Comparison:
+    """Both meshes and the facts written to ``compare.json`` (:attr:`data`)."""
+
+    results: dict
+    meshes: dict[str, MeshData]
+    data: dict
+
+    @property
+    def agree(self) -> bool:
+        """Whether every per-material volume agrees within :data:`VOLUME_TOLERANCE`."""
+        return bool(self.data["volumes_agree"])
+
+
+def compare(model, *, progress=None, isolate: bool = True) -> Comparison:
+    """Mesh ``model`` with TetGen and with TetWild and compare the two meshes.
+
+    Parameters
+    ----------
+    model : Model
+    progress : callable, optional
+        ``progress(stage, message)``, as for :func:`foldmesh.mesh`; stages are
+        prefixed with the mesher.
+    isolate : bool
+        Run the meshers in child processes.
+
+    Returns
+    -------
+    Comparison
+    """
+    from foldmesh import __version__
+    from foldmesh.pipeline import mesh
+
+    results, wall = {}, {}
+    for key, label in COMPARED.items():
+        step = (lambda s, m, label=label: progress(f"{label} {s}", m)) if progress else None
+        # fTetWild cannot keep wells as edges: it meshes the model without them.
+        variant = replace(model, mesh=replace(model.mesh, mesher=key), wells=() if key == "tetwild" else model.wells)
+        start = time.perf_counter()
+        results[key] = mesh(variant, progress=step, isolate=isolate)
+        wall[key] = time.perf_counter() - start
+    if progress:
+        progress("compare", "volumes, areas, quality and distances to the PLC")
+    meshes = {COMPARED[k]: MeshData.from_result(r) for k, r in results.items()}
+    tol = Tolerance(scale=model.domain.diagonal)
+    plc = results["tetgen"].plc
+    other = results["tetwild"].plc
+    identical = bool(np.array_equal(plc.vertices[plc.triangles], other.vertices[other.triangles])
+                     and np.array_equal(plc.markers, other.markers))
+    edges = {m: histogram_edges(m, [d.quality[m] for d in meshes.values()]) for m in METRICS}
+    per = {}
+    for key, result in results.items():
+        d = meshes[COMPARED[key]]
+        facts = mesh_facts(d.points, d.tets, d.material_ids, d.faces, d.facet_markers,
+                           material_names=d.material_names, surface_names=d.surface_names,
+                           quality=d.quality, edges=edges)
+        facts["counts"]["compartments"] = result.summary["counts"]["compartments"]
+        facts["boundary_distance"] = boundary_distance(d.points, d.faces, plc.vertices, plc.triangles,
+                                                       scale=tol.scale)
+        facts["run_time_s"] = round(wall[key], 4)
+        facts["timings_s"] = result.summary["timings_s"]
+        facts["checks"] = result.summary["checks"]
+        facts["warnings"] = result.summary["warnings"]
+        per[key] = facts
+    match = _match_materials(meshes["TetGen"], meshes["TetWild"])
+    materials = _material_rows(per["tetgen"], per["tetwild"], match)
+    largest = max((abs(m["relative_difference"]) for m in materials), default=0.0)
+    data = {
+        "foldmesh_version": __version__,
+        "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "model": {"name": model.name, "path": str(model.path) if model.path else None,
+                  "mesh": {k: getattr(model.mesh, k) for k in ("refine_length", "min_angle", "max_radius_edge",
+                                                               "max_volume", "preserve_surfaces")}},
+        "tolerance": {"volume_relative": VOLUME_TOLERANCE, "scale": tol.scale,
+                      "tetwild_envelope": tol.envelope_distance, "tetwild_envelope_relative": tol.envelope},
+        "plc": {"vertices": int(len(plc.vertices)), "triangles": int(len(plc.triangles)), "identical": identical},
+        "tetwild_without_wells": [w.name for w in model.wells],
+        "meshers": per,
+        "materials": materials,
+        "surfaces": _surface_rows(per["tetgen"], per["tetwild"]),
+        "total_volume": _difference(per["tetgen"]["total_volume"], per["tetwild"]["total_volume"]),
+        "max_relative_volume_difference": largest,
+        "volumes_agree": bool(largest <= VOLUME_TOLERANCE and all(m["matched"] for m in materials)),
+    }
+    return Comparison(results, meshes, data)
+
+
+def _difference(a: float, b: float) -> dict:
+    return {"tetgen": a, "tetwild": b, "relative_difference": (b - a) / a if a else float("nan")}
+
+
+def _match_materials(tetgen: MeshData, tetwild: MeshData) -> dict[int, int]:
+    """TetGen material id of each TetWild material, found by location.
+
+    Seeded units have the same ids in both meshes, but the fresh ids of
+    unseeded compartments follow each mesher's compartment numbering; so each
+    TetWild material is looked up in the TetGen mesh at the centroid of its
+    largest tetrahedron (well inside: its inradius exceeds TetWild's envelope).
+    """
+    from foldmesh.quality import tet_volumes
+    from foldmesh.volume import locate_points
+
+    vols = tet_volumes(tetwild.points, tetwild.tets)
+    ids = np.unique(tetwild.material_ids)
+    # Largest tetrahedron of each material: sort by (material, volume) and take each group's last.
+    order = np.lexsort((vols, tetwild.material_ids))
+    last = order[np.searchsorted(tetwild.material_ids[order], ids, side="right") - 1]
+    centroids = tetwild.points[tetwild.tets[last]].mean(axis=1)
+    found = locate_points(tetgen.points, tetgen.tets, centroids)
+    return {int(i): int(tetgen.material_ids[t]) if t >= 0 else -1 for i, t in zip(ids, found)}
+
+
+def _material_rows(tg: dict, tw: dict, match: dict[int, int]) -> list[dict]:
+    wild = {m["material_id"]: m for m in tw["materials"]}
+    rows = []
+    for m in tg["materials"]:
+        mine = [wild[w] for w, g in match.items() if g == m["material_id"] and w in wild]
+        volume = float(sum(w["volume"] for w in mine))
+        rows.append({"material_id": m["material_id"], "name": m["name"], "tetgen_volume": m["volume"],
+                     "tetwild_volume": volume, "tetgen_tets": m["tets"],
+                     "tetwild_tets": int(sum(w["tets"] for w in mine)),
+                     "tetwild_material_ids": [w["material_id"] for w in mine], "matched": len(mine) == 1,
+                     "relative_difference": (volume - m["volume"]) / m["volume"] if m["volume"] else float("nan")})
+    return rows
+
+
+def _surface_rows(tg: dict, tw: dict) -> list[dict]:
+    wild = {s["marker"]: s for s in tw["surfaces"]}
+    rows = []
+    for s in tg["surfaces"]:
+        area = wild.get(s["marker"], {"area": 0.0, "triangles": 0})
+        rows.append({"marker": s["marker"], "name": s["name"], "tetgen_area": s["area"], "tetwild_area": area["area"],
+                     "tetgen_triangles": s["triangles"], "tetwild_triangles": area["triangles"],
+                     "relative_difference": (area["area"] - s["area"]) / s["area"] if s["area"] else float("nan")})
+    return rows
+
+
+# --- writing ---------------------------------------------------------------------------------
+
+
+def write_comparison(comparison: Comparison, outdir, *, progress=None) -> list[Path]:
+    """Write ``report.html``, ``compare.json`` and both meshes (``tetgen/``, ``tetwild/``) into ``outdir``.
+
+    Everything is written into a hidden folder first and renamed into place.
+
+    Returns
+    -------
+    list of Path
+    """
+    outdir = Path(outdir)
+    if progress:
+        progress("render", "rendering views of both meshes (off-screen)")
+    views = render_all(comparison.meshes)
+    if progress:
+        progress("write", f"writing {outdir}")
+    page = comparison_page(comparison, views)
+    outdir.mkdir(parents=True, exist_ok=True)
+    staging = Path(tempfile.mkdtemp(prefix=".foldmesh-", dir=outdir))
+    try:
+        for key, result in comparison.results.items():
+            result.write(staging / key)
+        (staging / "compare.json").write_text(json.dumps(comparison.data, indent=2, default=_json_default))
+        (staging / "report.html").write_text(page, encoding="utf-8")
+        names = list(comparison.results) + ["compare.json", "report.html"]
+        for name in names:
+            if (outdir / name).is_dir():
+                os.replace(outdir / name, staging / f".old-{name}")
+            os.replace(staging / name, outdir / name)
+        return [outdir / n for n in names]
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+
+
+def _json_default(value):
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    raise TypeError(f"cannot write {type(value).__name__} to JSON")
+
+
+def comparison_page(comparison: Comparison, views: dict) -> str:
+    """The HTML page of a comparison."""
+    data = comparison.data
+    tg, tw = data["meshers"]["tetgen"], data["meshers"]["tetwild"]
+    agree = data["volumes_agree"]
+    verdict = (f"Per-material volumes {'agree' if agree else 'DO NOT agree'} within "
+               f"{100 * VOLUME_TOLERANCE:.2g} %: largest relative difference "
+               f"{100 * data['max_relative_volume_difference']:.4f} %. "
+               f"Both meshers got the same PLC: {'yes' if data['plc']['identical'] else 'NO'} "
+               f"({data['plc']['triangles']} triangles, {data['plc']['vertices']} vertices)."
+               + (f" TetWild meshed the model without its wells ({', '.join(data['tetwild_without_wells'])})."
+                  if data["tetwild_without_wells"] else ""))
+    status = html.table(["check", "result"], [["volumes agree", "pass" if agree else "fail"]],
+                        classes=[["text", "pass" if agree else "fail"]])
+    rows = [
+        ["nodes", tg["counts"]["points"], tw["counts"]["points"]],
+        ["tetrahedra", tg["counts"]["tets"], tw["counts"]["tets"]],
+        ["marked faces", tg["counts"]["faces"], tw["counts"]["faces"]],
+        ["compartments", tg["counts"]["compartments"], tw["counts"]["compartments"]],
+        ["total volume", tg["total_volume"], tw["total_volume"]],
+        ["run time (s)", tg["run_time_s"], tw["run_time_s"]],
+        ["volume stage (s)", tg["timings_s"].get("volume", float("nan")), tw["timings_s"].get("volume", float("nan"))],
+        ["Hausdorff distance to PLC", tg["boundary_distance"]["hausdorff"], tw["boundary_distance"]["hausdorff"]],
+        ["mean distance to PLC", tg["boundary_distance"]["mean"], tw["boundary_distance"]["mean"]],
+    ]
+    overview = html.section("Overview", html.table(["", "TetGen", "TetWild"], rows),
+                            note=f"TetWild's envelope: {data['tolerance']['tetwild_envelope']:.4g} "
+                                 f"({data['tolerance']['tetwild_envelope_relative']:g} of the domain diagonal). "
+                                 "Distances are two-sided between each mesh's marked faces and the PLC, sampled at "
+                                 "vertices, edge midpoints and centroids; the mean is area-weighted.")
+    mat_rows, mat_classes = [], []
+    for m in data["materials"]:
+        ok = abs(m["relative_difference"]) <= VOLUME_TOLERANCE and m["matched"]
+        mat_rows.append([m["name"], m["material_id"], m["tetgen_volume"], m["tetwild_volume"],
+                         f"{100 * m['relative_difference']:+.4f}", m["tetgen_tets"], m["tetwild_tets"]])
+        mat_classes.append(["text", "", "", "", "pass" if ok else "fail", "", ""])
+    materials = html.section("Materials", html.table(["material", "id", "TetGen volume", "TetWild volume",
+                                                      "difference (%)", "TetGen tets", "TetWild tets"],
+                                                     mat_rows, classes=mat_classes))
+    surf_rows = [[s["name"], s["marker"], s["tetgen_area"], s["tetwild_area"], f"{100 * s['relative_difference']:+.4f}",
+                  s["tetgen_triangles"], s["tetwild_triangles"]] for s in data["surfaces"]]
+    surfaces = html.section("Surfaces", html.table(["surface", "marker", "TetGen area", "TetWild area",
+                                                    "difference (%)", "TetGen faces", "TetWild faces"], surf_rows))
+    facts = {"TetGen": tg, "TetWild": tw}
+    meta = (f"foldmesh {data['foldmesh_version']} · {data['created']} · refine length "
+            f"{data['model']['mesh']['refine_length']:g}")
+    return html.page(f"TetGen vs TetWild: {data['model']['name']}", meta, [
+        html.section("Verdict", status, note=verdict), overview, materials, surfaces,
+        quality_section(facts), histogram_section(facts), views_section(views)])

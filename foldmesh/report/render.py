@@ -1,0 +1,163 @@
+"""Rendered views of a tetrahedral mesh (pyvista off-screen) as PNG images.
+
+Three views, all from the same camera so that two meshes of one model compare
+picture by picture: the exterior coloured by material, a clipped view showing
+the internal surfaces, and the worst elements highlighted.  Without an X
+server VTK renders through EGL (or OSMesa); nothing opens a window.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+
+import numpy as np
+
+__all__ = ["render_views", "VIEWS"]
+
+# view key -> caption
+VIEWS = {
+    "exterior": "exterior, coloured by material",
+    "clipped": "left: elements behind the middle of y, by material; right: the internal surfaces, by facet "
+               "marker",
+    "worst": "worst elements: the 0.5 % of tetrahedra (at least 10) with the smallest minimum dihedral angle, "
+             "in red inside the outline",
+}
+
+VTK_TETRA, VTK_TRIANGLE = 10, 5
+
+
+def _pyvista():
+    if not os.environ.get("DISPLAY"):
+        # Straight to EGL instead of first failing (and warning) on a missing X server.
+        os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
+    import pyvista as pv
+
+    return pv
+
+
+def _grid(pv, points, cells, cell_type):
+    n = cells.shape[1]
+    connectivity = np.hstack([np.full((len(cells), 1), n), cells]).astype(np.int64).ravel()
+    return pv.UnstructuredGrid(connectivity, np.full(len(cells), cell_type, dtype=np.uint8), points)
+
+
+def _png(image: np.ndarray) -> bytes:
+    from matplotlib.image import imsave
+
+    buf = io.BytesIO()
+    imsave(buf, image, format="png")
+    return buf.getvalue()
+
+
+def _camera(plotter, bounds, elevation: float):
+    lo, hi = np.asarray(bounds[::2]), np.asarray(bounds[1::2])
+    center, size = 0.5 * (lo + hi), float(np.linalg.norm(hi - lo))
+    direction = np.array([1.0, -1.6, elevation])
+    direction /= np.linalg.norm(direction)
+    plotter.camera_position = [tuple(center + 1.9 * size * direction), tuple(center), (0.0, 0.0, 1.0)]
+
+
+def render_views(
+    points: np.ndarray,
+    tets: np.ndarray,
+    material_ids: np.ndarray,
+    faces: np.ndarray,
+    facet_markers: np.ndarray,
+    internal: np.ndarray,
+    *,
+    min_dihedral: np.ndarray,
+    id_range: tuple[int, int] | None = None,
+    marker_range: tuple[int, int] | None = None,
+    window_size: tuple[int, int] = (720, 520),
+    worst_fraction: float = 0.005,
+) -> dict[str, bytes]:
+    """Render the three :data:`VIEWS` of one mesh.
+
+    Parameters
+    ----------
+    points : (n, 3) float
+    tets : (m, 4) int
+    material_ids : (m,) int
+    faces : (k, 3) int
+    facet_markers : (k,) int
+    internal : (k,) bool
+        Faces with a tetrahedron on both sides (internal surfaces).
+    min_dihedral : (m,) float
+        Minimum dihedral angle of each tetrahedron, degrees; picks the worst elements.
+    id_range, marker_range : (int, int), optional
+        Colour ranges of material ids and internal facet markers, so that
+        several meshes use the same colours.
+    window_size : (int, int)
+    worst_fraction : float
+        Share of the tetrahedra shown as worst (at least 10).
+
+    Returns
+    -------
+    dict
+        View key -> PNG bytes.
+    """
+    pv = _pyvista()
+    # Render around the model's centre: VTK's float32 pipeline would waste digits on UTM offsets.
+    center = 0.5 * (points.min(axis=0) + points.max(axis=0))
+    local = points - center
+    grid = _grid(pv, local, tets, VTK_TETRA)
+    grid.cell_data["MaterialIDs"] = np.asarray(material_ids, dtype=np.int32)
+    ids = id_range or (int(material_ids.min()), int(material_ids.max()))
+    if marker_range is None:
+        inner = facet_markers[internal]
+        marker_range = (int(inner.min()), int(inner.max())) if len(inner) else (0, 1)
+    marks = marker_range
+    mat_style = {"scalars": "MaterialIDs", "cmap": "tab10", "clim": (ids[0] - 0.5, ids[1] + 0.5),
+                 "n_colors": max(ids[1] - ids[0] + 1, 2), "show_scalar_bar": False}
+    bounds = grid.bounds
+    out = {}
+
+    plotter = pv.Plotter(off_screen=True, window_size=window_size)
+    try:
+        plotter.add_mesh(grid.extract_surface(algorithm="dataset_surface"), show_edges=True, edge_color="#333333",
+                         line_width=0.5, **mat_style)
+        _finish(plotter, bounds)
+        out["exterior"] = _png(plotter.screenshot(return_img=True))
+    finally:
+        plotter.close()
+
+    cy = 0.5 * (bounds[2] + bounds[3])
+    plotter = pv.Plotter(off_screen=True, window_size=(2 * window_size[0], window_size[1]), shape=(1, 2),
+                         border=False)
+    try:
+        back = grid.clip(normal=(0.0, 1.0, 0.0), origin=(0.0, cy, 0.0), crinkle=True, invert=False)
+        if back.n_cells:
+            plotter.add_mesh(back, show_edges=True, edge_color="#333333", line_width=0.4, **mat_style)
+        _finish(plotter, bounds)
+        plotter.subplot(0, 1)
+        surf = _grid(pv, local, faces[internal], VTK_TRIANGLE)
+        surf.cell_data["FacetMarkers"] = np.asarray(facet_markers[internal], dtype=np.int32)
+        if surf.n_cells:
+            plotter.add_mesh(surf, scalars="FacetMarkers", cmap="Set2", clim=(marks[0] - 0.5, marks[1] + 0.5),
+                             n_colors=max(marks[1] - marks[0] + 1, 2), show_edges=True, edge_color="#555555",
+                             line_width=0.3, show_scalar_bar=False)
+        plotter.add_mesh(grid.outline(), color="black")
+        _finish(plotter, bounds, elevation=0.35)
+        out["clipped"] = _png(plotter.screenshot(return_img=True))
+    finally:
+        plotter.close()
+
+    plotter = pv.Plotter(off_screen=True, window_size=window_size)
+    try:
+        count = min(len(tets), max(10, int(np.ceil(worst_fraction * len(tets)))))
+        worst = np.argsort(min_dihedral, kind="stable")[:count]
+        plotter.add_mesh(grid.extract_surface(algorithm="dataset_surface"), color="#bbbbbb", opacity=0.12)
+        plotter.add_mesh(grid.outline(), color="black")
+        plotter.add_mesh(grid.extract_cells(worst), color="#d62728", show_edges=True, edge_color="black")
+        _finish(plotter, bounds)
+        out["worst"] = _png(plotter.screenshot(return_img=True))
+    finally:
+        plotter.close()
+    return out
+
+
+def _finish(plotter, bounds, elevation: float = 0.9) -> None:
+    plotter.set_background("white")
+    plotter.add_axes(color="black")
+    _camera(plotter, bounds, elevation)

@@ -1,0 +1,47 @@
+"""Runs fTetWild (pytetwild) in a child process: it can abort the process, and it
+writes ``__tracked_surface.stl`` into the working directory.
+
+Used as ``python -m foldmesh.volume._tetwild_worker IN.npz OUT.npz``; it
+imports nothing of foldmesh beyond this module.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+
+
+def run(vertices: np.ndarray, triangles: np.ndarray, *, edge_length: float, epsilon: float,
+        threads: int = 0, optimize: bool = True) -> dict:
+    """fTetWild on a triangle soup, keeping its whole background mesh.
+
+    Filtering is disabled: fTetWild's winding-number filter deletes tetrahedra
+    along curved internal surfaces, so the caller recovers the compartments
+    itself from the unfiltered mesh of the bounding box.
+
+    Returns
+    -------
+    dict
+        ``points (n, 3)`` float and ``tets (m, 4)`` int64, as fTetWild orders them.
+    """
+    import pytetwild
+
+    points, tets = pytetwild.tetrahedralize(
+        np.ascontiguousarray(vertices, dtype=np.float64), np.ascontiguousarray(triangles, dtype=np.int32),
+        edge_length_abs=float(edge_length), epsilon=float(epsilon), optimize=bool(optimize),
+        num_threads=int(threads), disable_filtering=True, quiet=True)
+    return {"points": np.asarray(points, dtype=np.float64), "tets": np.asarray(tets, dtype=np.int64)}
+
+
+def main(argv: list[str]) -> int:
+    source, target = argv
+    with np.load(source) as data:
+        result = run(data["vertices"], data["triangles"], edge_length=float(data["edge_length"]),
+                     epsilon=float(data["epsilon"]), threads=int(data["threads"]), optimize=bool(data["optimize"]))
+    np.savez(target, **result)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
