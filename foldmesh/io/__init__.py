@@ -12,6 +12,7 @@ extension                      reader
 ``.ply``                       :mod:`foldmesh.io.ply` (trimesh, or open3d)
 ``.obj``                       :mod:`foldmesh.io.obj` (numpy)
 ``.vtp`` ``.vtk`` ``.stl``     :mod:`foldmesh.io.vtk` (VTK via pyvista)
+``.ts`` (``.pl`` for wells)    :mod:`foldmesh.io.gocad` (numpy)
 =============================  =========================================
 """
 
@@ -20,7 +21,7 @@ from __future__ import annotations
 import logging
 
 from foldmesh.datatypes import PointCloud, Polyline, TriSurface
-from foldmesh.io import obj, ply, vtk, xyz  # noqa: F401  (each registers its extensions)
+from foldmesh.io import gocad, obj, ply, vtk, xyz  # noqa: F401  (each registers its extensions)
 from foldmesh.io._registry import MissingFileError, polyline_reader, surface_extensions, surface_reader
 
 __all__ = ["read", "read_points", "read_polyline", "SUPPORTED_EXTENSIONS", "MissingFileError"]
@@ -77,7 +78,8 @@ def read_polyline(path, *, name: str | None = None) -> Polyline:
     ----------
     path : path-like
         Ordered x, y, z rows in a ``.csv``, ``.xyz`` or ``.txt`` file (the
-        parser of :func:`read`), or a ``.vtp`` / ``.vtk`` file with line cells.
+        parser of :func:`read`), a ``.vtp`` / ``.vtk`` file with line cells,
+        or a GOCAD PLine ``.pl`` file holding one line.
     name : str, optional
         Name of the polyline; the file stem by default.
 

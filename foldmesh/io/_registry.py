@@ -58,7 +58,7 @@ class MissingFileError(InputError, FileNotFoundError):
 def register_format(
     name: str,
     extensions: tuple[str, ...],
-    reader: SurfaceReader,
+    reader: SurfaceReader | None,
     *,
     polyline_reader: PolylineReader | None = None,
 ) -> None:
@@ -70,8 +70,9 @@ def register_format(
         Format name, used in log messages only.
     extensions : tuple of str
         For example ``(".xyz", ".csv", ".txt")``.
-    reader : callable
-        ``reader(path, *, name=None) -> PointCloud | TriSurface``.
+    reader : callable or None
+        ``reader(path, *, name=None) -> PointCloud | TriSurface``; ``None`` for
+        a format that holds only lines (wells).
     polyline_reader : callable, optional
         ``polyline_reader(path, *, name=None) -> Polyline``, for formats that
         can hold a well trajectory.
@@ -79,7 +80,8 @@ def register_format(
     for extension in extensions:
         if not extension.startswith(".") or extension != extension.lower():
             raise ValueError(f"format {name}: extension {extension!r} must be lower case and start with '.'")
-        _SURFACE_READERS[extension] = reader
+        if reader is not None:
+            _SURFACE_READERS[extension] = reader
         if polyline_reader is not None:
             _POLYLINE_READERS[extension] = polyline_reader
 
@@ -125,7 +127,7 @@ def polyline_reader(path) -> PolylineReader:
         raise InputError(
             f"{os.fspath(path)}: cannot read a well trajectory from a {extension or '(no extension)'!r} file; "
             f"supported extensions are {', '.join(polyline_extensions())} "
-            "(x, y, z rows in order, or a VTK polyline)."
+            "(x, y, z rows in order, a VTK polyline or a GOCAD PLine)."
         ) from None
 
 

@@ -23,6 +23,7 @@ def triangulate(
     min_angle: float = 25.0,
     snap=None,
     name: str = "surface",
+    holes: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Quality conforming triangulation of a planar straight-line graph.
 
@@ -46,6 +47,9 @@ def triangulate(
         the same triangulation.
     name : str
         Surface name for messages.
+    holes : (h, 2) float, optional
+        A point inside each hole: the region around it, up to the enclosing
+        segments, is left empty.
 
     Returns
     -------
@@ -66,7 +70,10 @@ def triangulate(
     # them removes the last-bit noise that a translation of the model adds.
     local = snap(points) if snap is not None else points
     switches = f"pq{min_angle:.6g}a{max_area_for(length):.17g}YYQ"
-    result = triangle.triangulate({"vertices": local, "segments": segments}, switches)
+    pslg = {"vertices": local, "segments": segments}
+    if holes is not None and len(holes):
+        pslg["holes"] = np.ascontiguousarray(snap(holes) if snap is not None else holes, dtype=float)
+    result = triangle.triangulate(pslg, switches)
     uv = np.array(result["vertices"], dtype=float)
     uv[: len(points)] = points
     tris = np.asarray(result["triangles"], dtype=np.int64)

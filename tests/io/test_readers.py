@@ -237,11 +237,11 @@ def test_missing_file(tmp_path):
 
 
 def test_unknown_extension_lists_supported(tmp_path):
-    path = tmp_path / "surface.ts"
-    path.write_text("GOCAD TSurf 1\n")
-    with pytest.raises(InputError, match=r"'\.ts'.*\.csv, \.obj, \.ply, \.stl, \.txt, \.vtk, \.vtp, \.xyz"):
+    path = tmp_path / "surface.dxf"
+    path.write_text("0\nSECTION\n")
+    with pytest.raises(InputError, match=r"'\.dxf'.*\.csv, \.obj, \.ply, \.stl, \.ts, \.txt, \.vtk, \.vtp, \.xyz"):
         read(path)
-    assert SUPPORTED_EXTENSIONS == (".csv", ".obj", ".ply", ".stl", ".txt", ".vtk", ".vtp", ".xyz")
+    assert SUPPORTED_EXTENSIONS == (".csv", ".obj", ".ply", ".stl", ".ts", ".txt", ".vtk", ".vtp", ".xyz")
 
 
 @pytest.mark.parametrize("extension", SUPPORTED_EXTENSIONS)
@@ -607,7 +607,7 @@ def test_read_polyline_vtk_errors(tmp_path):
 
 def test_read_polyline_unsupported_extension(tmp_path):
     (tmp_path / "w.ply").write_text("ply\n")
-    with pytest.raises(InputError, match=r"well trajectory.*\.csv, \.txt, \.vtk, \.vtp, \.xyz"):
+    with pytest.raises(InputError, match=r"well trajectory.*\.csv, \.pl, \.txt, \.vtk, \.vtp, \.xyz"):
         read_polyline(tmp_path / "w.ply")
 
 
