@@ -10,7 +10,6 @@ from __future__ import annotations
 import argparse
 import logging
 import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -51,10 +50,14 @@ class _Reporter:
         self.current = None
 
 
-def _add_common(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("-o", "--output", type=Path, required=True, help="output folder")
+def _add_common(parser: argparse.ArgumentParser, *, output_required: bool = True) -> None:
+    parser.add_argument("-o", "--output", type=Path, required=output_required, help="output folder")
     parser.add_argument("-q", "--quiet", action="store_true", help="no progress output")
     parser.add_argument("--refine-length", type=float, help="override the model's [mesh] refine_length")
+    parser.add_argument("--mesher", choices=("tetgen", "tetwild"), help="override the model's [mesh] mesher")
+    parser.add_argument("--format", action="append", metavar="FMT",
+                        help="export format(s), repeatable or comma-separated, overriding [export] formats: "
+                             "exodus, gmsh, ogs, stl, obj (mesh.vtu, surfaces.vtu and summary.json always)")
 
 
 def _run(model, args) -> int:
@@ -66,11 +69,15 @@ def _run(model, args) -> int:
         if not args.refine_length > 0:
             raise FoldmeshError(f"--refine-length {args.refine_length} must be a positive length")
         model = replace(model, mesh=replace(model.mesh, refine_length=args.refine_length))
+    if getattr(args, "mesher", None):
+        model = replace(model, mesh=replace(model.mesh, mesher=args.mesher))
+    if getattr(args, "format", None):
+        model = replace(model, export=_formats(args))  # checked here, before meshing
     reporter = _Reporter(args.quiet)
     try:
         result = mesh(model, progress=reporter)
         reporter("write", f"writing {args.output}")
-        written = result.write(args.output)
+        written = result.write(args.output, formats=model.export)
     finally:
         reporter.finish()
     if not args.quiet:
@@ -112,25 +119,148 @@ def run_mesh(args) -> int:
 
 
 def add_demo_args(parser: argparse.ArgumentParser) -> None:
-    _add_common(parser)
-    parser.add_argument("--points", type=int, default=1500, help="points per surface cloud (default 1500)")
+    _add_common(parser, output_required=False)
+    parser.add_argument("name", nargs="?", default="anticline_fault", help="which demo (see --list)")
+    parser.add_argument("--list", action="store_true", help="list the demos and exit")
+    parser.add_argument("--points", type=int, help="points per surface cloud, for demos made of random clouds")
     parser.add_argument("--seed", type=int, default=0, help="random seed of the generated clouds")
 
 
 def run_demo(args) -> int:
-    from foldmesh.datasets import demo_model, write_model
+    import inspect
+
+    from foldmesh.datasets import DEMOS, write_model
     from foldmesh.model import load_model
 
-    model, _ = demo_model(points_per_surface=args.points, seed=args.seed)
+    if args.list:
+        for name, (description, _) in DEMOS.items():
+            print(f"{name:16s} {description}")
+        return 0
+    if args.name not in DEMOS:
+        raise FoldmeshError(f"unknown demo {args.name!r}; choose one of {sorted(DEMOS)} (foldmesh demo --list)")
+    if args.output is None:
+        raise FoldmeshError("foldmesh demo needs an output folder: -o OUT")
+    if getattr(args, "format", None):
+        _formats(args)  # fail on a bad --format before writing the demo's inputs
+    make = DEMOS[args.name][1]
+    kwargs = {"seed": args.seed}
+    if args.points is not None:
+        if "points_per_surface" not in inspect.signature(make).parameters:
+            raise FoldmeshError(f"demo {args.name!r} is not made of random clouds; --points does not apply")
+        kwargs["points_per_surface"] = args.points
+    model, _ = make(**kwargs)
     # The demo goes through the model file like a user's model does; its inputs
     # are kept in OUT/demo_model/ so that they can be edited and meshed again.
     source = write_model(model, args.output / "demo_model")
     return _run(load_model(source), args)
 
 
+def _formats(args) -> tuple[str, ...]:
+    """The ``--format`` values (repeatable, comma-separated), in order."""
+    from foldmesh.model import EXPORT_FORMATS
+
+    formats = tuple(f.strip() for item in args.format for f in item.split(",") if f.strip())
+    unknown = [f for f in formats if f not in EXPORT_FORMATS]
+    if unknown:
+        raise FoldmeshError(f"--format {', '.join(unknown)}: not available; choose from {', '.join(EXPORT_FORMATS)} "
+                            "(mesh.vtu, surfaces.vtu and summary.json are always written)")
+    return formats
+
+
+def add_extract_args(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("folder", type=Path, help="output folder of `foldmesh mesh` (holds surfaces.vtu)")
+    parser.add_argument("--surface", required=True, help="name of the surface (as in the model file)")
+    parser.add_argument("-o", "--output", type=Path, required=True, help="file to write: .stl, .obj or .vtp")
+
+
+def run_extract(args) -> int:
+    from foldmesh.io.extract import extract_surface
+
+    path, count = extract_surface(args.folder, args.surface, args.output)
+    print(f"wrote {count} triangles of {args.surface!r} to {path}", file=sys.stderr)
+    return 0
+
+
+def add_info_args(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("file", type=Path, help="a surface (.ts .ply .obj .vtp .xyz ...) or well (.pl .csv) file")
+
+
+def run_info(args) -> int:
+    from foldmesh.describe import describe_file, format_description
+
+    print("\n".join(format_description(describe_file(args.file))))
+    return 0
+
+
+def add_compare_args(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("model", type=Path, help="model file (TOML)")
+    parser.add_argument("-o", "--output", type=Path, required=True, help="output folder")
+    parser.add_argument("-q", "--quiet", action="store_true", help="no progress output")
+    parser.add_argument("--refine-length", type=float, help="override the model's [mesh] refine_length")
+
+
+def run_compare(args) -> int:
+    """Mesh with TetGen and TetWild; exit code 1 when per-material volumes disagree."""
+    from dataclasses import replace
+
+    from foldmesh.model import load_model
+    from foldmesh.report import VOLUME_TOLERANCE, compare, write_comparison
+
+    model = load_model(args.model)
+    if args.refine_length is not None:
+        if not args.refine_length > 0:
+            raise FoldmeshError(f"--refine-length {args.refine_length} must be a positive length")
+        model = replace(model, mesh=replace(model.mesh, refine_length=args.refine_length))
+    reporter = _Reporter(args.quiet)
+    try:
+        comparison = compare(model, progress=reporter)
+        written = write_comparison(comparison, args.output, progress=reporter)
+    finally:
+        reporter.finish()
+    data = comparison.data
+    if not args.quiet:
+        console = reporter.console
+        for m in data["materials"]:
+            console.print(f"{m['name']:>16s}: TetGen {m['tetgen_volume']:.6g}  TetWild {m['tetwild_volume']:.6g}  "
+                          f"({100 * m['relative_difference']:+.4f} %)")
+        for path in written:
+            console.print(f"wrote {path}")
+    if not comparison.agree:
+        print(f"foldmesh: per-material volumes of TetGen and TetWild differ by up to "
+              f"{100 * data['max_relative_volume_difference']:.3g} % (more than {100 * VOLUME_TOLERANCE:g} %); "
+              f"see {args.output / 'report.html'}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def add_report_args(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("folder", type=Path, help="output folder of `foldmesh mesh` (mesh.vtu, surfaces.vtu, "
+                                                  "summary.json)")
+    parser.add_argument("-q", "--quiet", action="store_true", help="no progress output")
+
+
+def run_report(args) -> int:
+    from foldmesh.report import write_report
+
+    reporter = _Reporter(args.quiet)
+    try:
+        path = write_report(args.folder, progress=reporter)
+    finally:
+        reporter.finish()
+    if not args.quiet:
+        reporter.console.print(f"wrote {path}")
+    return 0
+
+
 COMMANDS = {
     "mesh": (add_mesh_args, run_mesh, "mesh a model file"),
-    "demo": (add_demo_args, run_demo, "mesh the embedded demo model (anticline cut by a fault)"),
+    "compare": (add_compare_args, run_compare, "mesh a model with TetGen and with TetWild and compare them "
+                                               "(OUT/report.html, OUT/compare.json)"),
+    "report": (add_report_args, run_report, "write OUT/report.html for the mesh in a `foldmesh mesh` output folder"),
+    "extract": (add_extract_args, run_extract, "write one surface's triangles of a meshed model as STL/OBJ/VTP"),
+    "info": (add_info_args, run_info, "print what a data file holds: points, triangles, boundary loops, "
+                                      "bounding box, planarity"),
+    "demo": (add_demo_args, run_demo, "mesh an embedded demo model (default: an anticline cut by a fault)"),
 }
 
 

@@ -276,6 +276,11 @@ def length(segment):
 @given(triangle_pairs())
 def test_segment_of_a_triangle_pair_matches_a_brute_force_reference(case):
     t1, t2, scale, offset = case
+    # The kernel's contract is for transversal pairs: for planes at angle theta an
+    # end point is only defined to about tol / sin(theta) (see intersect.py), so
+    # pairs within a milliradian of parallel are left to the coplanar handling.
+    n1, n2 = (np.cross(t[1] - t[0], t[2] - t[0]) for t in (t1, t2))
+    assume(np.linalg.norm(np.cross(n1, n2)) > 1e-3 * np.linalg.norm(n1) * np.linalg.norm(n2))
     tol = 1e-10 * diagonal(t1, t2)
     accuracy = 1e-9 * scale
     faces = np.array([[0, 1, 2]])
