@@ -6,7 +6,11 @@ are made in the plane and lifted back (:mod:`foldmesh.surface.triangulate`).
 """
 
 from foldmesh.surface.interpolate import HeightField, fit_height, merge_duplicates
+from foldmesh.surface.mapped import MappedSheet, SurfaceMap, fit_map
+from foldmesh.surface.mesh_sheet import MeshSheet
+from foldmesh.surface.project import SurfaceProjection, remesh
 from foldmesh.surface.sheet import BOX_FACE_NAMES, Sheet, box_face_sheets
 from foldmesh.surface.triangulate import grid_mesh, triangulate
 
-__all__ = ["HeightField", "fit_height", "merge_duplicates", "triangulate", "grid_mesh", "Sheet", "box_face_sheets", "BOX_FACE_NAMES"]
+__all__ = ["HeightField", "fit_height", "merge_duplicates", "triangulate", "grid_mesh", "Sheet", "box_face_sheets", "BOX_FACE_NAMES",
+           "MeshSheet", "SurfaceProjection", "remesh", "MappedSheet", "SurfaceMap", "fit_map"]

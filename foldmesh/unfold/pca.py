@@ -48,23 +48,32 @@ def planarity(points: np.ndarray) -> float:
     return float(s[2] / s[1]) if s[1] > 0 else np.inf
 
 
-def parameterize(points: np.ndarray, *, method: Literal["pca"] = "pca") -> tuple[PlaneFrame, np.ndarray]:
+def parameterize(points: np.ndarray, *, method: Literal["pca", "isomap"] = "pca") -> tuple[PlaneFrame, np.ndarray]:
     """2D parameter coordinates of the points of one surface.
 
     Parameters
     ----------
     points : (n, 3) float
-    method : {"pca"}
+    method : {"pca", "isomap"}
         ``"pca"``: orthogonal projection onto the best-fit plane.
+        ``"isomap"``: geodesic unfolding (:func:`foldmesh.unfold.isomap`)
+        with its default options; points it leaves out (isolated outliers)
+        get NaN.
 
     Returns
     -------
     frame : PlaneFrame
+        The best-fit plane (for ``"isomap"`` only a reference: the map is
+        not a projection onto it).
     uv : (n, 2) float
     """
-    if method != "pca":
-        raise UnfoldError(f"unfold method {method!r} is not available here; choose one of ['pca']")
+    if method not in ("pca", "isomap"):
+        raise UnfoldError(f"unfold method {method!r} is not available here; choose one of ['pca', 'isomap']")
     frame, _ = pca_frame(points)
+    if method == "isomap":
+        from foldmesh.unfold.isomap import isomap
+
+        return frame, isomap(points).uv
     return frame, frame.to_local(points)[:, :2]
 
 

@@ -1,0 +1,372 @@
+"""Per-surface routing: PCA plane + alpha shape, or angular-gap boundary + Isomap unfolding.
+
+Part of the pipeline layer (it chains the boundary, unfold and surface
+stages for one surface); :mod:`foldmesh.pipeline` calls :func:`choose` and,
+for folded surfaces, :func:`fit_folded`.
+
+The rule (``unfold = "auto"``, ``boundary = "auto"``): PCA + alpha shape
+when the planarity ratio s3/s2 is below 0.5 *and* the projection onto the
+best-fit plane is one-to-one (:func:`foldmesh.unfold.map_measures` on the
+data triangulated in the plane); otherwise angular gap + Isomap.  A
+projection that folds over is re-routed even when the ratio says planar.
+The decision and the numbers behind it are logged and reported per surface
+in ``summary.json`` under ``routing``.
+"""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
+
+from foldmesh import boundary, surface, unfold
+from foldmesh.errors import SurfaceError, UnfoldError
+from foldmesh.neighbors import neighbourhood, orient_normals, surface_graph
+from foldmesh.plc.intersect import self_intersections
+from foldmesh.plc.network import segment_crossings
+from foldmesh.surface.sheet import BOX_FACE_NAMES, _subdivide
+from foldmesh.tol import Tolerance
+
+__all__ = ["choose", "fit_folded", "unfold_cloud", "folded_sheet", "planar_loop", "PLANARITY_LIMIT", "EXTENSIONS"]
+
+log = logging.getLogger(__name__)
+
+#: s3/s2 below this is "projection-compatible" (the paper's rule).
+PLANARITY_LIMIT = 0.5
+#: How far (in refine lengths) a folded surface may be extended past its data to reach the walls.
+EXTENSIONS = (1.0, 2.0, 3.0)
+#: The outline lies this many refine lengths beyond the working mesh.
+OUTLINE_MARGIN = 1.5
+
+
+def _rounded(measures: dict) -> dict:
+    return {k: (round(v, 6) if isinstance(v, float) else v) for k, v in measures.items()}
+
+
+def choose(points: np.ndarray, *, unfold_method: str = "auto", boundary_method: str = "auto",
+           name: str = "surface", tol: Tolerance) -> dict:
+    """Decide how one surface cloud is parameterized and bounded.
+
+    Parameters
+    ----------
+    points : (n, 3) float
+    unfold_method : {"auto", "pca", "isomap"}
+    boundary_method : {"auto", "convex", "alpha", "angular_gap"}
+    name : str
+    tol : Tolerance
+
+    Returns
+    -------
+    dict
+        ``unfold`` ("pca" or "isomap"), ``boundary``, ``planarity_ratio``,
+        ``projection`` (fold-over measures of the PCA projection, when it was
+        tested) and ``reason``.
+
+    Raises
+    ------
+    UnfoldError
+        ``unfold = "pca"`` was asked for but the projection folds over.
+    """
+    ratio = unfold.planarity(points)
+    decision = {"unfold": None, "boundary": None, "planarity_ratio": float(ratio), "projection": None,
+                "requested": {"unfold": unfold_method, "boundary": boundary_method}}
+    if unfold_method == "isomap":
+        decision.update(unfold="isomap", reason="unfold = \"isomap\" in the model")
+    elif unfold_method == "auto" and ratio >= PLANARITY_LIMIT:
+        decision.update(unfold="isomap", reason=f"planarity ratio s3/s2 = {ratio:.3f} >= {PLANARITY_LIMIT}")
+    else:
+        measures = _projection_measures(points, tol)
+        decision["projection"] = _rounded(measures)
+        if measures["injective"]:
+            decision.update(unfold="pca", reason=f"planarity ratio s3/s2 = {ratio:.3f} < {PLANARITY_LIMIT} and the "
+                                                 "projection is one-to-one")
+        elif unfold_method == "pca":
+            raise UnfoldError(f"surface {name!r}: unfold = \"pca\", but its projection onto the best-fit plane folds "
+                              f"over ({_describe(measures)}); a PCA plane would mesh it wrongly: use unfold = "
+                              '"auto" or "isomap"')
+        else:
+            decision.update(unfold="isomap", reason=f"the projection folds over ({_describe(measures)}) although "
+                                                    f"s3/s2 = {ratio:.3f} < {PLANARITY_LIMIT}")
+    if boundary_method == "auto":
+        decision["boundary"] = "alpha" if decision["unfold"] == "pca" else "angular_gap"
+    else:
+        decision["boundary"] = boundary_method
+    log.info("surface %r: %s + %s boundary (%s)", name, "PCA plane" if decision["unfold"] == "pca" else "Isomap",
+             decision["boundary"], decision["reason"])
+    return decision
+
+
+def _describe(measures: dict) -> str:
+    return (f"{100 * measures['flipped_fraction']:.1f} % of the data triangles flipped, "
+            f"{100 * measures['long_edge_fraction']:.1f} % joining distant points, "
+            f"{measures['self_intersections']} self-intersections")
+
+
+def _projection_measures(points: np.ndarray, tol: Tolerance) -> dict:
+    hood = neighbourhood(points)
+    graph = surface_graph(points, hood)
+    normals = orient_normals(hood.normals, graph)
+    frame, uv = unfold.parameterize(points, method="pca")
+    return unfold.map_measures(points, uv, normals, tol=tol.intersect_distance, aligned_fraction=graph.aligned_fraction)
+
+
+def planar_loop(method: str, uv: np.ndarray, xyz: np.ndarray, name: str) -> np.ndarray:
+    """Boundary loop of a PCA-routed surface, as indices into its (merged) points.
+
+    ``uv`` (n, 2) are the points in the plane, ``xyz`` (n, 3) the same points in
+    3D (for the angular gap, which needs no plane).
+    """
+    if method == "convex":
+        return boundary.convex_loop(uv)
+    if method == "angular_gap":
+        loop = boundary.angular_gap_loop(xyz, name=name)
+        return loop if boundary.loop_area(uv[loop]) > 0 else loop[::-1]
+    return boundary.alpha_loop(uv)
+
+
+# --- folded surfaces -------------------------------------------------------------------------
+
+
+def _merge_3d(points: np.ndarray, radius: float) -> tuple[np.ndarray, dict]:
+    pairs = cKDTree(points).query_pairs(radius, output_type="ndarray") if radius > 0 else np.zeros((0, 2), int)
+    if len(pairs) == 0:
+        return points, {"merged": 0, "max_spread": 0.0}
+    n = len(points)
+    _, labels = connected_components(coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n)),
+                                     directed=False)
+    counts = np.bincount(labels)
+    merged = np.column_stack([np.bincount(labels, points[:, k]) for k in range(3)]) / counts[:, None]
+    spread = float(np.max(np.linalg.norm(points - merged[labels], axis=1)))
+    return merged, {"merged": int(n - len(counts)), "max_spread": spread}
+
+
+def _simple(loop: np.ndarray, eps: float) -> bool:
+    segs = np.stack([loop, np.roll(loop, -1, axis=0)], axis=1)
+    hits = segment_crossings(segs, segs, eps=eps)
+    if len(hits) == 0:
+        return True
+    i, j = hits[:, 0].astype(int), hits[:, 1].astype(int)
+    gap = np.abs(i - j)
+    return not np.any((gap > 1) & (gap < len(loop) - 1))
+
+
+def _region(method: str, points: np.ndarray, uv: np.ndarray, hood, name: str, tol: Tolerance) -> tuple[np.ndarray, str]:
+    """The data region's loop in the map (CCW) and how it was found."""
+    if method == "angular_gap":
+        loop = boundary.angular_gap_loop(points, hood=hood, name=name)
+        loop_uv = uv[loop]
+        simple = _simple(loop_uv, tol.snap_distance)
+        # The loop runs through boundary points, so about half of those fall
+        # outside it; a point outside and more than a sampling length away
+        # means the loop cuts the map.
+        outside = ~boundary.points_in_loop(uv, loop_uv)
+        dense, _ = boundary.resample_loop(loop_uv, 0.25 * hood.spacing)
+        far, _ = cKDTree(dense).query(uv[outside])
+        stray = float(np.count_nonzero(far > hood.sampling)) / len(uv)
+        if simple and stray <= 0.01:
+            return (loop_uv if boundary.loop_area(loop_uv) > 0 else loop_uv[::-1]), "angular_gap"
+        log.warning("surface %r: the angular-gap loop %s in the unfolded map; using the alpha shape of the unfolded "
+                    "points instead", name, "crosses itself" if not simple else
+                    f"leaves {100 * stray:.1f} % of the points outside")
+        method = "alpha"
+    loop = boundary.convex_loop(uv) if method == "convex" else boundary.alpha_loop(uv)
+    return uv[loop], method
+
+
+def _boundary_vertices(triangles: np.ndarray) -> np.ndarray:
+    """Vertices on edges used by one triangle."""
+    edges = np.sort(np.concatenate([triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [2, 0]]]), axis=1)
+    n = int(triangles.max()) + 1
+    keys, counts = np.unique(edges[:, 0] * n + edges[:, 1], return_counts=True)
+    single = keys[counts == 1]
+    return np.unique(np.concatenate([single // n, single % n]))
+
+
+def _outline(region: np.ndarray, sheet_like, reach: float, length: float) -> np.ndarray:
+    """A simple CCW loop around the region grown by ``reach``: alpha shape of a fine grid, resampled."""
+    step = 0.5 * length
+    lower, upper = region.min(axis=0) - reach - 2 * step, region.max(axis=0) + reach + 2 * step
+    grid, _ = surface.grid_mesh(lower, upper, step)
+    inside = grid[sheet_like.region_mask(grid, reach)]
+    loop = inside[boundary.alpha_loop(inside)]
+    points, _ = boundary.resample_loop(loop, length)
+    return points if boundary.loop_area(points) > 0 else points[::-1]
+
+
+def unfold_cloud(points: np.ndarray, *, name: str = "surface", boundary_method: str = "angular_gap",
+                 interpolation: str = "tps", smoothing: float = 0.0, tol: Tolerance | None = None) -> dict:
+    """Unfold one surface cloud: merge duplicates, Isomap, check it is one-to-one, bound it, fit the lift.
+
+    Parameters
+    ----------
+    points : (n, 3) float
+    name : str
+    boundary_method : {"angular_gap", "alpha", "convex"}
+        How the data region is found; an angular-gap loop that is not a
+        simple loop around the unfolded points falls back to the alpha shape.
+    interpolation : {"tps", "idw"}
+        How the lift from the map to 3D is fitted.
+    smoothing : float
+        Thin-plate spline smoothing of the lift.
+    tol : Tolerance, optional
+        By default from the points' bounding box.
+
+    Returns
+    -------
+    dict
+        ``points`` (m, 3) and ``uv`` (m, 2) of the mapped, merged data,
+        ``region`` (k, 2) CCW loop, ``lift`` (SurfaceMap), ``boundary`` (the
+        method used), ``duplicates``, ``spacing`` and ``numbers`` (measures
+        and timings of the unfolding, for the report).
+
+    Raises
+    ------
+    UnfoldError
+        The graph falls apart or the unfolding is not one-to-one; the message
+        names the surface and the measure.
+    """
+    points = np.asarray(points, dtype=float)
+    tol = tol or Tolerance.from_points(points)
+    first = neighbourhood(points)
+    merged, dup = _merge_3d(points, max(0.05 * first.sampling, tol.merge_distance))
+    if dup["merged"]:
+        log.info("surface %r: merged %d duplicate or near-duplicate point(s)", name, dup["merged"])
+    hood = neighbourhood(merged, k=boundary.GAP_NEIGHBOURS)
+    result = unfold.isomap(merged, hood=hood, name=name)
+    keep = result.mapped
+    pts, uv, normals = merged[keep], result.uv[keep], result.normals[keep]
+    measures = unfold.map_measures(pts, uv, normals, tol=tol.intersect_distance,
+                                   aligned_fraction=result.graph.aligned_fraction)
+    numbers = {**_rounded(measures), **{k: v for k, v in result.stats.items() if k != "pruned"},
+               "pruned_edges": result.graph.pruned}
+    if not measures["injective"]:
+        raise UnfoldError(
+            f"surface {name!r}: its Isomap unfolding is not one-to-one ({_describe(measures)}; "
+            f"{100 * result.graph.aligned_fraction:.1f} % of neighbour edges run along the normal): the limbs are "
+            "too close for the point spacing, or the surface is not a single sheet: sample it more densely than "
+            "its limb separation, or split it at the hinge into separate surfaces"
+        )
+    sub_hood = hood if keep.all() else neighbourhood(pts, k=boundary.GAP_NEIGHBOURS)
+    region, method = _region(boundary_method, pts, uv, sub_hood, name, tol)
+    lift = surface.fit_map(uv, pts, method=interpolation, smoothing=smoothing, name=name)
+    return {"points": pts, "uv": uv, "region": region, "lift": lift, "boundary": method, "duplicates": dup,
+            "spacing": float(result.spacing), "numbers": numbers}
+
+
+def folded_sheet(points: np.ndarray, *, name: str = "surface", length: float, boundary_method: str = "angular_gap",
+                 marker: int = 1, role: str = "horizon", smoothing: float = 0.0,
+                 tol: Tolerance | None = None) -> surface.MappedSheet:
+    """A :class:`~foldmesh.surface.MappedSheet` of a folded cloud on its own, not fitted to a domain.
+
+    Its working mesh covers the data region (no extension) and its outline
+    lies :data:`OUTLINE_MARGIN` lengths beyond it.  See :func:`unfold_cloud`.
+    """
+    fit = unfold_cloud(points, name=name, boundary_method=boundary_method, smoothing=smoothing, tol=tol)
+    probe = surface.MappedSheet(name, marker, role, length, fit["points"], fit["uv"], fit["region"], fit["lift"],
+                                0.0, fit["region"])
+    outline = _outline(fit["region"], probe, OUTLINE_MARGIN * length, length)
+    return surface.MappedSheet(name, marker, role, length, fit["points"], fit["uv"], fit["region"], fit["lift"],
+                               0.0, outline)
+
+
+def fit_folded(spec, points: np.ndarray, *, marker: int, length: float, box, origin, tol: Tolerance,
+               decision: dict) -> dict:
+    """Fit a folded surface for the pipeline: :func:`unfold_cloud`, then extend it to reach the walls.
+
+    Parameters
+    ----------
+    spec : SurfaceSpec
+    points : (n, 3) float
+        The cloud in the pipeline's local coordinates.
+    marker : int
+    length : float
+        Target edge length.
+    box : Box
+        The domain in local coordinates.
+    origin : (3,) float
+        Local origin (for messages in model coordinates).
+    tol : Tolerance
+    decision : dict
+        From :func:`choose`; completed with the unfolding's numbers.
+
+    Returns
+    -------
+    dict
+        The pipeline's fit record (``sheet``, ``data_loop``, ...), with
+        ``routing`` holding ``decision``.
+
+    Raises
+    ------
+    UnfoldError
+        The unfolding is not one-to-one, or the lifted surface intersects
+        itself (the message says which).
+    SurfaceError
+        The surface's data end inside the domain, too far from a wall to
+        extend it; or ``extend = false`` was given.
+    """
+    name = spec.name
+    if not getattr(spec, "extend", True):
+        raise SurfaceError(f"surface {name!r} is folded (routed to Isomap: {decision['reason']}), and folded surfaces "
+                           "always reach the domain walls: remove extend = false, or use unfold = \"pca\" for a "
+                           "finite surface that is a height field")
+    fit = unfold_cloud(points, name=name, boundary_method=decision["boundary"], interpolation=spec.interpolation,
+                       smoothing=spec.smoothing, tol=tol)
+    decision["isomap"] = fit["numbers"]
+    decision["boundary"] = fit["boundary"]
+    sheet, reach = _reaching_sheet(name, marker, spec.role, length, fit["points"], fit["uv"], fit["region"],
+                                   fit["lift"], box, origin, tol)
+    decision["extension"] = reach
+    vertices, triangles = sheet.working_mesh(None, 0.5 * length)
+    crossing = self_intersections(vertices, triangles, tol=tol.intersect_distance)
+    if len(crossing):
+        where = vertices[triangles[crossing[0, 0]]].mean(axis=0) + origin
+        raise UnfoldError(f"surface {name!r}: the surface lifted from its unfolding intersects itself near "
+                          f"{where.round(2).tolist()} ({len(crossing)} triangle pairs); the limbs are too close for "
+                          "the point spacing or the data are too noisy there: sample it more densely, smooth it "
+                          "(smoothing = ...), or split it at the hinge")
+    decision["isomap"]["working_mesh_self_intersections"] = 0
+    return {"sheet": sheet, "data_loop": fit["region"], "planarity": decision["planarity_ratio"],
+            "duplicates": fit["duplicates"], "points": len(points), "spacing": fit["spacing"],
+            "boundary": fit["boundary"], "routing": decision}
+
+
+def _reaching_sheet(name, marker, role, length, pts, uv, region, lift, box, origin, tol):
+    """The sheet with the smallest extension (in :data:`EXTENSIONS` lengths) whose working mesh leaves the box."""
+    for factor in EXTENSIONS:
+        reach = factor * length
+        probe = surface.MappedSheet(name, marker, role, length, pts, uv, region, lift, reach, region)
+        vertices, triangles = probe.working_mesh(None, 0.5 * length)
+        rim = _boundary_vertices(triangles)
+        # The sheet must leave the box with room for the lines to reach a little past the walls.
+        inside = box.contains(vertices[rim], tol=0.25 * length)
+        if not inside.any():
+            outline = _outline(region, probe, reach + OUTLINE_MARGIN * length, length)
+            sheet = surface.MappedSheet(name, marker, role, length, pts, uv, region, lift, reach, outline,
+                                        _cache=probe._cache)
+            if factor > EXTENSIONS[0]:
+                log.info("surface %r: extended %.3g past its data to reach the domain walls", name, reach)
+            return sheet, reach
+    # Which wall the sheet was heading for: from the data's edge, continue it
+    # towards each rim vertex left inside the box until it meets a wall.
+    grid_uv = probe._cache["last"][0][rim[inside]]
+    start = vertices[rim[inside]]
+    _, nearest = cKDTree(_subdivide(region, 0.1 * length)).query(grid_uv)
+    base = lift(_subdivide(region, 0.1 * length)[nearest])
+    heading = start - base
+    heading /= np.maximum(np.linalg.norm(heading, axis=1), 1e-300)[:, None]
+    lo, hi = np.asarray(box.lower), np.asarray(box.upper)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ahead = np.where(heading > 0, (hi - base) / heading, np.where(heading < 0, (lo - base) / heading, np.inf))
+    axis = np.argmin(ahead, axis=1)
+    distance = ahead[np.arange(len(start)), axis]
+    deepest = int(np.argmax(distance))
+    wall = 2 * int(axis[deepest]) + int(heading[deepest, axis[deepest]] > 0)  # the order of BOX_FACE_NAMES
+    raise SurfaceError(
+        f"surface {name!r}: its data end inside the domain near {(base[deepest] + origin).round(2).tolist()}, "
+        f"about {distance[deepest]:.4g} short of the wall {BOX_FACE_NAMES[wall]}; a folded "
+        f"surface is extended at most {EXTENSIONS[-1]:g} refine lengths ({EXTENSIONS[-1] * length:.4g}) past its "
+        "data: extend the data past that wall, or move the wall inside the data"
+    )
