@@ -1,10 +1,12 @@
 """All benchmarks in one command: ``./run.sh bench`` (or ``python benchmarks/run.py``).
 
-Prints two tables:
+Prints three tables:
 
 1. stage timings of the demo model at two resolutions;
 2. the intersection kernel against VTK's vtkIntersectionPolyDataFilter
-   (pyvista ``PolyData.intersection``) on two wavy surfaces, as a ratio.
+   (pyvista ``PolyData.intersection``) on two wavy surfaces, as a ratio;
+3. Isomap unfolding (time, peak memory) against scikit-learn's Isomap, and
+   the angular-gap boundary against the alpha shape, on a recumbent fold.
 """
 
 from __future__ import annotations
@@ -56,6 +58,9 @@ def main(argv=None) -> int:
 
     sizes = (20_000, 50_000) if args.quick else (50_000, 200_000)
     bench_intersect.run(sizes=sizes)
+    import bench_unfold
+
+    bench_unfold.run((10_000, 50_000) if args.quick else bench_unfold.DEFAULT_SIZES)
     return 0
 
 

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from foldmesh.datasets_folds import recumbent_fold_model
 from foldmesh.datatypes import PointCloud
 from foldmesh.model import Box, MeshOptions, Model, SurfaceSpec, UnitSpec
 
@@ -359,4 +360,6 @@ DEMOS = {
     "fault_offset": ("flat horizons displaced by a normal fault, one patch per fault block",
                      lambda **kw: fault_offset_model(**kw)[:2]),
     "fracture_well": ("four hydraulic fractures crossed by a deviated well, one horizon", fracture_well_model),
+    "recumbent_fold": ("a recumbent fold whose limbs overlap in plan view (Isomap), core and host units",
+                       recumbent_fold_model),
 }

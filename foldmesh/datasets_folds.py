@@ -287,7 +287,8 @@ def recumbent_fold_model(
     core = core_area * ly
     # Seeds: the middle of the core, and a point beyond the hinge.
     xz = fold.xz
-    lower, upper = xz[np.argmin(np.abs(fold.s - 0.5 * fold.limbs[0]))], xz[np.argmin(np.abs(fold.s - (fold.length - 0.5 * fold.limbs[1])))]
+    lower = xz[np.argmin(np.abs(fold.s - 0.5 * fold.limbs[0]))]
+    upper = xz[np.argmin(np.abs(fold.s - (fold.length - 0.5 * fold.limbs[1])))]
     core_seed = (float(0.5 * (lower[0] + upper[0])), y0 + 0.5 * ly, float(0.5 * (lower[1] + upper[1])))
     host_seed = (x0 + 0.97 * lx, y0 + 0.5 * ly, z0 + 0.5 * lz)
     units = (UnitSpec("Core", 1, (core_seed,)), UnitSpec("Host", 2, (host_seed,)))

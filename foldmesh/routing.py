@@ -38,6 +38,8 @@ log = logging.getLogger(__name__)
 PLANARITY_LIMIT = 0.5
 #: How far (in refine lengths) a folded surface may be extended past its data to reach the walls.
 EXTENSIONS = (1.0, 2.0, 3.0)
+#: Clouds smaller than this are planar by fiat (too few points to measure a fold).
+MIN_MEASURED = 10
 #: The outline lies this many refine lengths beyond the working mesh.
 OUTLINE_MARGIN = 1.5
 
@@ -77,6 +79,8 @@ def choose(points: np.ndarray, *, unfold_method: str = "auto", boundary_method: 
         decision.update(unfold="isomap", reason="unfold = \"isomap\" in the model")
     elif unfold_method == "auto" and ratio >= PLANARITY_LIMIT:
         decision.update(unfold="isomap", reason=f"planarity ratio s3/s2 = {ratio:.3f} >= {PLANARITY_LIMIT}")
+    elif len(points) < MIN_MEASURED:
+        decision.update(unfold="pca", reason=f"{len(points)} points: too few to unfold or to test the projection")
     else:
         measures = _projection_measures(points, tol)
         decision["projection"] = _rounded(measures)

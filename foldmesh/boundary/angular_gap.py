@@ -12,15 +12,21 @@ limbs overlap in every plane.
    points.
 2. Boundary points form a band one or two points wide, with stray interior
    points, doubled points and short spurs.  Nearest-neighbour chaining
-   breaks on those and jumps between limbs at a tight hinge.  Instead the
-   loop is the *shortest cycle* through one seed point in the graph of
-   boundary points within a few spacings of each other, without cross-limb
-   edges, weighted by a convex power of edge length (which favours many short
-   steps, so the cycle follows the band and keeps its corners).  The cycle
-   is found by Dijkstra from the seed after cutting the band next to the
-   seed, so it has to go all the way round.  A shortest path never enters a
-   spur and never visits a point twice; gaps in the band up to the graph
-   radius are bridged, and the radius grows if the cycle does not close.
+   breaks on those and jumps between limbs at a tight hinge.  Instead, with
+   the normals oriented consistently over the surface, each boundary point
+   gets a boundary direction (normal x outward), and the loop is the
+   *shortest directed cycle* through a seed in the graph of boundary points
+   a few spacings apart whose edges step forward along that direction and
+   do not cross between limbs.  Edges cost a convex power of their length
+   (many short steps: the cycle follows the band and keeps its corners),
+   plus a little for stepping onto a point just inside the edge.  Forward
+   steps cannot double back, so spurs and second rows are never entered and
+   no point is visited twice; gaps up to the graph radius are bridged, and
+   the radius grows if no cycle closes.
+3. Convex corners the cycle cut are put back, doubled points dropped, and
+   local zigzags removed.  The loop is accepted only if it passes near
+   nearly all of the points that are surely on the boundary (gap of 150
+   degrees or more): a loop that shortcut across a hinge would not.
 """
 
 from __future__ import annotations
@@ -46,8 +52,6 @@ logger = logging.getLogger(__name__)
 GAP_NEIGHBOURS = 32
 #: Default gap (degrees) above which a point is on the boundary.
 MAX_GAP = 90.0
-#: Chaining steps steeper than this (degrees) to either end's tangent plane cross between limbs.
-END_TILT = 90.0
 #: Neighbours whose chord is steeper than this (degrees, :func:`~foldmesh.neighbors.chord_tilt`) lie on another limb.
 _TILT = 40.0
 #: Graph radius for chaining, in sampling lengths (``sqrt(area per point)``), and its growth when the loop
@@ -72,7 +76,8 @@ MIN_COVERAGE = 0.9
 _SEEDS = 3
 
 
-def angular_gaps(points, *, k: int = GAP_NEIGHBOURS, hood: Neighbourhood | None = None) -> tuple[np.ndarray, np.ndarray]:
+def angular_gaps(points, *, k: int = GAP_NEIGHBOURS,
+                 hood: Neighbourhood | None = None) -> tuple[np.ndarray, np.ndarray]:
     """The largest empty angular sector around every point, in its tangent plane.
 
     Parameters
@@ -247,13 +252,11 @@ def _band_graph(points, normals, tangents, flagged, radius, base):
     n = normals[flagged]
     t = tangents[flagged]
     # Chords steep to the bisector plane of their end normals cross between
-    # limbs, and so do chords steep to either end's own tangent plane (where
-    # one normal is poor, at a boundary corner).  Chords longer than the
-    # first radius (bridging a gap) must lie flatter still.  No normal
-    # agreement test: at a tight hinge it would cut the band.
-    steep = np.maximum(np.abs(np.einsum("md,md->m", unit, n[a])), np.abs(np.einsum("md,md->m", unit, n[b])))
+    # limbs; chords longer than the first radius (bridging a gap) must lie
+    # flatter still.  No normal agreement test: at a tight hinge it would cut
+    # the band.
     allowed = np.sin(np.radians(_TILT)) * np.minimum(1.0, base / np.maximum(length, 1e-300))
-    ok = (chord_tilt(unit, n[a], n[b]) <= allowed) & (steep <= np.sin(np.radians(END_TILT)))
+    ok = chord_tilt(unit, n[a], n[b]) <= allowed
     ahead_a, ahead_b = np.einsum("md,md->m", unit, t[a]), np.einsum("md,md->m", unit, t[b])
     # The mean of both ends: one end may sit where the frame is poor (a
     # boundary corner of a tight hinge) without breaking the chain.

@@ -5,18 +5,21 @@
    chords steep to the normals, edges much longer than the local spacing).
    It must be connected: a surface whose graph falls apart cannot be
    unfolded (:class:`~foldmesh.errors.UnfoldError`).
-2. Geodesic distances by Dijkstra (``scipy.sparse.csgraph``) from a few
-   hundred landmarks chosen by farthest-point sampling in the graph metric,
-   and landmark MDS (de Silva and Tenenbaum 2003): classical MDS of the
-   landmarks, every other point placed by distance-based triangulation.
-   Memory and time grow like ``landmarks * n`` instead of ``n**2``.
+2. Geodesic distances by Dijkstra (``scipy.sparse.csgraph``) from
+   :data:`LANDMARKS` landmarks chosen by farthest-point sampling in the
+   graph metric, and landmark MDS (de Silva and Tenenbaum 2003): classical
+   MDS of the landmarks, every other point placed by distance-based
+   triangulation.  Memory and time grow like ``landmarks * n`` instead of
+   ``n**2``.
 3. The embedding is refined by a few local/global iterations of
    as-rigid-as-possible parameterization (Liu et al. 2008): each point's
-   neighbourhood, in its tangent plane, is rotated (never mirrored) onto the
-   map, and the map is solved to agree with all of them.  Graph distances
-   zigzag, so raw Isomap is off by a spacing or so and locally jittered;
-   after refinement a developable fold is unrolled isometrically and the map
-   keeps the orientation of every neighbourhood.
+   neighbourhood, in its tangent plane (lengthened to arc length where the
+   normals turn, at a hinge), is rotated -- never mirrored -- onto the map,
+   and the map is solved to agree with all of them (a sparse factorization
+   up to :data:`DIRECT_LIMIT` points, Jacobi sweeps and a fitted scale
+   above).  Graph distances zigzag, so raw Isomap is off by a spacing or so
+   and locally jittered; after refinement a developable fold is unrolled
+   isometrically and the map keeps the orientation of every neighbourhood.
 """
 
 from __future__ import annotations
@@ -187,11 +190,11 @@ def isomap(
     # Projected onto one end's tangent plane, a neighbour on a tight hinge
     # comes out short: by cos(theta / 2) where the normals turn by theta,
     # against the arc's theta / 2 / sin(theta / 2).  Lengthen the offsets by
-    # that ratio, with theta above the noise of the normals (their median
-    # turn, which the projection is immune to), so that a developable fold
-    # unrolls to its true size, hinge included.
+    # that ratio, with theta above the noise of the normals (twice their
+    # median turn; the projection is immune to it), so that a developable
+    # fold unrolls to its true size, hinge included.
     turn = np.arccos(np.clip(np.einsum("md,md->m", normals[src], normals[dst]), -1.0, 1.0))
-    half = 0.5 * np.sqrt(np.maximum(turn**2 - float(np.median(turn)) ** 2, 0.0))
+    half = 0.5 * np.sqrt(np.maximum(turn**2 - 4.0 * float(np.median(turn)) ** 2, 0.0))
     tangent *= np.where(half > 1e-8, half / np.maximum(np.sin(half) * np.cos(half), 1e-300), 1.0)[:, None]
     if np.mean(np.linalg.det(_fit_linear(uv, tangent, src, dst, m))) < 0:
         uv = uv * np.array([1.0, -1.0])  # MDS mirrors at random; the map keeps the normals' orientation
@@ -292,7 +295,8 @@ def _arap(uv, tangent, src, dst, m, iterations: int) -> tuple[np.ndarray, float]
         target = np.column_stack([c * tangent[:, 0] - s * tangent[:, 1], s * tangent[:, 0] + c * tangent[:, 1]])
         rhs = np.zeros((m, 2))
         for r in range(2):
-            rhs[:, r] = 0.5 * (np.bincount(dst, target[:, r], minlength=m) - np.bincount(src, target[:, r], minlength=m))
+            rhs[:, r] = 0.5 * (np.bincount(dst, target[:, r], minlength=m)
+                               - np.bincount(src, target[:, r], minlength=m))
         uv = np.column_stack([solve(rhs[:, r] + eps * uv[:, r], uv[:, r]) for r in range(2)])
         if not direct:
             # Graph geodesics zigzag, so the landmark map is a little too large;
