@@ -276,7 +276,7 @@ def _fit_mesh(spec: SurfaceSpec, data: TriSurface, model: Model) -> dict:
     loops = boundary.mesh_loops(pts, data.faces, name=spec.name)
     marker = 1 + [s.name for s in model.surfaces].index(spec.name)
     sheet = surface.MeshSheet.from_mesh(spec.name, marker, spec.role, pts, data.faces, loops, frame,
-                                        model.refine_length(spec))
+                                        model.refine_length(spec), unfold=spec.unfold)
     edges = pts[data.faces] - pts[np.roll(data.faces, -1, axis=1)]
     return {"sheet": sheet, "data_loop": sheet.to_uv(sheet.loops[0]), "planarity": unfold.planarity(pts),
             "duplicates": {"merged": 0, "max_spread": 0.0}, "points": len(pts),

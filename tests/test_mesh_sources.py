@@ -206,7 +206,8 @@ def test_overturned_fold_source_is_refused():
     s, y = np.meshgrid(np.linspace(0, fold.length, 19), np.linspace(*fold.y_range, 9))
     intrinsic = np.column_stack([s.ravel(), y.ravel()])
     faces = np.asarray(triangle.triangulate({"vertices": intrinsic}, "Q")["triangles"], dtype=np.int64)
-    model = Model("m", [SurfaceSpec("upright", data=TriSurface(fold.at(intrinsic[:, 0], intrinsic[:, 1]), faces))],
+    model = Model("m", [SurfaceSpec("upright", data=TriSurface(fold.at(intrinsic[:, 0], intrinsic[:, 1]), faces),
+                                    unfold="pca")],  # the default unfolds it (tests/test_mesh_fold.py)
                   domain=Box((-400, 0, -1000), (1200, 1600, 0)), mesh=MeshOptions(refine_length=200.0))
     with pytest.raises(UnfoldError, match="surface 'upright': its projection onto the best-fit plane folds over"):
         mesh(model)

@@ -19,7 +19,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 from foldmesh.datatypes import PlaneFrame
-from foldmesh.errors import SurfaceError
+from foldmesh.errors import SurfaceError, UnfoldError
 from foldmesh.surface.project import SurfaceProjection, remesh, subdivide_loop
 from foldmesh.surface.sheet import Sheet
 
@@ -60,7 +60,7 @@ class MeshSheet(Sheet):
 
     @classmethod
     def from_mesh(cls, name: str, marker: int, role: str, vertices, faces, loops, frame: PlaneFrame,
-                  length: float) -> "MeshSheet":
+                  length: float, *, unfold: str = "auto") -> "MeshSheet":
         """A MeshSheet of a triangulated surface.
 
         Parameters
@@ -74,6 +74,11 @@ class MeshSheet(Sheet):
             (:func:`foldmesh.boundary.mesh_loops`).
         frame : PlaneFrame
             Parameter plane; the projection onto it must be one-to-one.
+        unfold : {"auto", "pca", "isomap"}
+            ``"pca"``: the surface is a height field over ``frame``.
+            ``"isomap"``: an :class:`~foldmesh.surface.unfolded_mesh.UnfoldedMeshSheet`
+            in an unfolded map of the triangles.  ``"auto"``: PCA unless its
+            projection folds over, the unfolded map then.
 
         Raises
         ------
@@ -81,7 +86,8 @@ class MeshSheet(Sheet):
             The surface is closed (no loop) or made of several separate
             pieces.
         UnfoldError
-            Its projection onto ``frame`` folds over.
+            Its projection onto ``frame`` folds over (``unfold="pca"``), or
+            its unfolded map does too.
         """
         vertices = np.array(vertices, dtype=float)
         faces = np.array(faces, dtype=np.int64)
@@ -98,9 +104,18 @@ class MeshSheet(Sheet):
                 "several objects), or set as_points = true"
             )
         indices = tuple(np.asarray(loop, dtype=np.int64) for loop in loops)
-        height = SurfaceProjection.from_mesh(frame, vertices, faces, name=name)
         rings = tuple(vertices[loop] for loop in indices)
-        return cls(name, marker, role, frame, height, length, rings, vertices, faces, indices)
+        if unfold != "isomap":
+            try:
+                height = SurfaceProjection.from_mesh(frame, vertices, faces, name=name)
+                return cls(name, marker, role, frame, height, length, rings, vertices, faces, indices)
+            except UnfoldError:
+                if unfold == "pca":
+                    raise
+        from foldmesh.surface.unfolded_mesh import MeshMapProjection, UnfoldedMeshSheet
+
+        height = MeshMapProjection.from_mesh(vertices, faces, name=name)
+        return UnfoldedMeshSheet(name, marker, role, frame, height, length, rings, vertices, faces, indices)
 
     def rings(self, spacing: float) -> list[np.ndarray]:
         """The loops, every edge split into equal parts no longer than ``spacing``: list of (k, 3).
