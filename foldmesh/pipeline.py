@@ -21,6 +21,7 @@ from foldmesh.datatypes import PLC, PointCloud, TriSurface
 from foldmesh.errors import InputError, IntersectionError, ModelError, SurfaceError
 from foldmesh.model import Model, SurfaceSpec
 from foldmesh.quality import quality_summary, tet_volumes
+from foldmesh.summary import build_summary
 from foldmesh.tol import Tolerance
 
 __all__ = ["mesh", "MeshResult", "STAGES"]
@@ -149,7 +150,7 @@ def mesh(model: Model, *, progress: Progress | None = None, isolate: bool = True
         chains, crossings, crossing_counts = _wells(model, wells, meshes, sheets, sides, box, origin, tol)
     with timer.stage("conform", "remeshing every surface with its intersection lines"):
         outline_corners = _grown_corners(box, 2 * margin)
-        pieces, per_surface = [], []
+        pieces = []
         for k, sheet in enumerate(sheets):
             vertices, triangles = _remesh(sheet, k, lines, outline_corners, model.mesh.min_angle, tol,
                                           points=crossings.get(k))
@@ -184,8 +185,8 @@ def mesh(model: Model, *, progress: Progress | None = None, isolate: bool = True
         well_report = _well_report(well_ids, crossing_counts, points, tets, complex_, tol)
         if well_ids:
             checks.append("wells_are_mesh_edges")
-    summary = _summary(model, sheets, fitted, lines, triple, complex_, points, tets, vols, material_ids, materials,
-                       compartments, faces, markers, quality, checks, warnings, timer.timings, tol)
+    summary = build_summary(model, sheets, fitted, lines, triple, complex_, points, tets, vols, material_ids,
+                            materials, compartments, faces, markers, quality, checks, warnings, timer.timings, tol)
     summary["wells"] = well_report
     for k, entry in enumerate(summary["surfaces"][: len(fitted)]):
         entry["bounded_by"] = [sheets[j].name for j, _ in sides.get(k, [])]
@@ -510,74 +511,3 @@ def _mesh_checks(vols, box, tol: Tolerance, *, mesher: str = "tetgen") -> list[s
         raise MeshingError(f"the tetrahedra fill {total:.6g} of the domain's {box.volume:.6g}: the mesh has holes "
                            "or overlaps; check the PLC")
     return ["positive_volumes", "fills_domain"]
-
-
-def _summary(model, sheets, fitted, lines, triple, complex_, points, tets, vols, material_ids, materials,
-             compartments, faces, markers, quality, checks, warnings, timings, tol) -> dict:
-    from foldmesh import __version__
-
-    areas = plc.triangle_areas(points, faces)
-    surfaces = []
-    for k, sheet in enumerate(sheets):
-        mine = markers == sheet.marker
-        entry = {"name": sheet.name, "marker": sheet.marker, "role": sheet.role,
-                 "triangles": int(mine.sum()), "area": float(areas[mine].sum())}
-        if k < len(fitted):
-            entry.update(_fit_report(fitted[k], points, faces[mine]))
-        surfaces.append(entry)
-    mats = []
-    for m in materials:
-        sel = material_ids == m["material_id"]
-        mats.append({**m, "tets": int(sel.sum()), "volume": float(vols[sel].sum())})
-    return {
-        "foldmesh_version": __version__,
-        "model": _model_dict(model),
-        "counts": {"points": int(len(points)), "tets": int(len(tets)), "faces": int(len(faces)),
-                   "plc_vertices": int(len(complex_.vertices)), "plc_triangles": int(len(complex_.triangles)),
-                   "intersection_lines": len(lines), "triple_points": int(len(triple)),
-                   "compartments": int(len(np.unique(compartments)))},
-        "surfaces": surfaces,
-        "materials": mats,
-        "total_volume": float(vols.sum()),
-        "quality": quality,
-        "checks": checks,
-        "warnings": warnings,
-        "timings_s": {k: round(v, 4) for k, v in timings.items()},
-        "tolerance": {"scale": tol.scale, "merge": tol.merge_distance, "snap": tol.snap_distance},
-    }
-
-
-def _fit_report(fit: dict, points, faces) -> dict:
-    sheet = fit["sheet"]
-    tri = points[faces]
-    centroid_uv = sheet.to_uv(tri.mean(axis=1))
-    area = plc.triangle_areas(points, faces)
-    outside = ~boundary.points_in_loop(centroid_uv, fit["data_loop"])
-    vertex_uv = sheet.to_uv(points[np.unique(faces)]) if len(faces) else np.zeros((0, 2))
-    reach = float(sheet.distance_to_data(vertex_uv).max()) if len(vertex_uv) else 0.0
-    total = float(area.sum()) or 1.0
-    extension_area = float(area[outside].sum())
-    return {
-        "points": fit["points"], "duplicates_merged": fit["duplicates"]["merged"],
-        "planarity_ratio": fit["planarity"], "point_spacing": fit["spacing"],
-        "boundary": fit["boundary"], "unfold": sheet.unfold, "interpolation": sheet.height.method,
-        "routing": fit.get("routing"),
-        "extension": {"extended": bool(extension_area > 1e-3 * total), "area": extension_area,
-                      "fraction": extension_area / total, "max_distance_to_data": reach},
-    }
-
-
-def _model_dict(model: Model) -> dict:
-    box = model.domain
-    return {
-        "name": model.name,
-        "path": str(model.path) if model.path else None,
-        "domain": {"box": list(box.lower) + list(box.upper)} if box else None,
-        "mesh": {k: getattr(model.mesh, k) for k in model.mesh.__dataclass_fields__},
-        "surfaces": [{"name": s.name, "role": s.role, "source": str(s.source) if s.source else None,
-                      "refine_length": model.refine_length(s), "interpolation": s.interpolation,
-                      "boundary": s.boundary, "unfold": s.unfold} for s in model.surfaces],
-        "units": [{"name": u.name, "material_id": u.material_id, "seeds": [list(p) for p in u.seeds]}
-                  for u in model.units],
-        "export": list(model.export),
-    }
