@@ -1,4 +1,4 @@
-"""The ``foldmesh`` command line: ``demo`` and ``mesh`` subcommands.
+"""The ``foldmesh`` command line: ``mesh``, ``demo``, ``compare``, ``report``, ``extract`` and ``info``.
 
 Each subcommand has ``add_args(parser)`` and a handler; tests call
 :func:`main` with an argument list.  Library errors become one line on

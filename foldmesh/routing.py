@@ -27,7 +27,8 @@ from foldmesh.errors import SurfaceError, UnfoldError
 from foldmesh.neighbors import neighbourhood, orient_normals, surface_graph
 from foldmesh.plc.intersect import self_intersections
 from foldmesh.plc.network import segment_crossings
-from foldmesh.surface.sheet import BOX_FACE_NAMES, _subdivide
+from foldmesh.surface.project import subdivide_loop
+from foldmesh.surface.sheet import BOX_FACE_NAMES
 from foldmesh.tol import Tolerance
 
 __all__ = ["choose", "fit_folded", "unfold_cloud", "folded_sheet", "planar_loop", "PLANARITY_LIMIT", "EXTENSIONS"]
@@ -357,8 +358,9 @@ def _reaching_sheet(name, marker, role, length, pts, uv, region, lift, box, orig
     # towards each rim vertex left inside the box until it meets a wall.
     grid_uv = probe._cache["last"][0][rim[inside]]
     start = vertices[rim[inside]]
-    _, nearest = cKDTree(_subdivide(region, 0.1 * length)).query(grid_uv)
-    base = lift(_subdivide(region, 0.1 * length)[nearest])
+    dense = subdivide_loop(region, 0.1 * length)
+    _, nearest = cKDTree(dense).query(grid_uv)
+    base = lift(dense[nearest])
     heading = start - base
     heading /= np.maximum(np.linalg.norm(heading, axis=1), 1e-300)[:, None]
     lo, hi = np.asarray(box.lower), np.asarray(box.upper)

@@ -38,7 +38,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components, dijkstra
 from scipy.spatial import cKDTree
 
-from foldmesh.boundary.hull import _as_points
+from foldmesh.resample import _as_points
 from foldmesh.errors import SurfaceError
 from foldmesh.neighbors import Neighbourhood, chord_tilt, neighbourhood, orient_normals, surface_graph
 

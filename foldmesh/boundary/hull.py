@@ -16,6 +16,7 @@ from scipy.sparse.csgraph import connected_components
 from scipy.spatial import ConvexHull, Delaunay, QhullError, cKDTree
 
 from foldmesh.errors import InputError, SurfaceError
+from foldmesh.resample import _as_points
 from foldmesh.tol import Tolerance
 
 __all__ = ["ALPHA_FACTOR", "convex_loop", "spacing", "alpha_loop"]
@@ -31,21 +32,6 @@ logger = logging.getLogger(__name__)
 #: much shorter nearest-neighbour distance for the same density, and a fixed
 #: multiple of 2.5-3 of it cuts notches into their boundary.
 ALPHA_FACTOR = 2.2
-
-
-def _as_points(points, name: str, *, dims: tuple[int, ...] = (2,)) -> np.ndarray:
-    """Validated float copy of an ``(n, d)`` array with ``d`` in ``dims``."""
-    try:
-        array = np.array(points, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InputError(f"{name} must be a numeric array of shape (n, {dims[0]}); cannot convert it: {exc}") from exc
-    if array.ndim != 2 or array.shape[1] not in dims:
-        widths = " or ".join(str(d) for d in dims)
-        raise InputError(f"{name} must have shape (n, {widths}), got {array.shape}; pass one point per row")
-    if not np.all(np.isfinite(array)):
-        bad = int(np.count_nonzero(~np.all(np.isfinite(array), axis=1)))
-        raise InputError(f"{name} has {bad} rows with NaN or infinite coordinates; remove or repair them")
-    return array
 
 
 def _unique_rows(points: np.ndarray) -> np.ndarray:

@@ -9,8 +9,16 @@ from __future__ import annotations
 
 import numpy as np
 
-from foldmesh.boundary.hull import _as_points
 from foldmesh.errors import InputError
+from foldmesh.resample import (  # noqa: F401  (resample_* re-exported)
+    _arc_lengths,
+    _as_chain,
+    _as_length,
+    _as_points,
+    _ramps,
+    resample_loop,
+    resample_polyline,
+)
 
 __all__ = ["corners", "resample_loop", "resample_polyline", "loop_area", "points_in_loop"]
 
@@ -31,154 +39,6 @@ _REACH_BLOCK = 32
 _CHUNK_PAIRS = 1 << 22
 
 
-def _as_loop(loop, name: str, *, dims: tuple[int, ...] = (2,), minimum: int = 3) -> np.ndarray:
-    array = _as_points(loop, name, dims=dims)
-    if len(array) < minimum:
-        kind = "loop" if minimum == 3 else "polyline"
-        raise InputError(f"{name} must have at least {minimum} vertices to form a {kind}, got {len(array)}")
-    return array
-
-
-def _as_length(value, name: str) -> float:
-    try:
-        length = float(value)
-    except (TypeError, ValueError) as exc:
-        raise InputError(f"{name} must be a positive length, got {value!r}") from exc
-    if not (np.isfinite(length) and length > 0):
-        raise InputError(f"{name} must be a positive finite length, got {value!r}")
-    return length
-
-
-def _as_fixed(fixed, k: int) -> np.ndarray:
-    """Sorted distinct vertex indices in ``0..k-1`` (negative indices count from the end)."""
-    if fixed is None:
-        return np.zeros(0, dtype=np.int64)
-    array = np.asarray(fixed)
-    if array.size == 0:
-        return np.zeros(0, dtype=np.int64)
-    if array.ndim != 1 or not np.issubdtype(array.dtype, np.integer):
-        raise InputError(
-            f"fixed must be a 1D array of integer vertex indices, got dtype {array.dtype} and shape {array.shape}"
-        )
-    if array.min() < -k or array.max() >= k:
-        raise InputError(f"fixed indices must lie in 0..{k - 1}, got values from {array.min()} to {array.max()}")
-    return np.unique(np.mod(array.astype(np.int64), k))
-
-
-def _arc_lengths(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Edge lengths ``(p-1,)`` and cumulative arc length ``(p,)`` of a chain of vertices."""
-    edges = np.linalg.norm(np.diff(vertices, axis=0), axis=1)
-    return edges, np.concatenate([[0.0], np.cumsum(edges)])
-
-
-def _interpolate(vertices: np.ndarray, cumulative: np.ndarray, at: np.ndarray) -> np.ndarray:
-    """Points at arc lengths ``at`` along a chain of ``vertices`` with arc lengths ``cumulative``."""
-    seg = np.clip(np.searchsorted(cumulative, at, side="right") - 1, 0, len(cumulative) - 2)
-    edge = cumulative[seg + 1] - cumulative[seg]
-    frac = np.divide(at - cumulative[seg], edge, out=np.zeros_like(at), where=edge > 0)
-    frac = np.clip(frac, 0.0, 1.0)[:, None]
-    return vertices[seg] + frac * (vertices[seg + 1] - vertices[seg])
-
-
-def _parts(piece_lengths: np.ndarray, length: float, minimum: int) -> np.ndarray:
-    """Number of equal parts of each piece: ``round(piece / length)``, at least 1, at least ``minimum`` in all."""
-    parts = np.maximum(1, np.floor(piece_lengths / length + 0.5)).astype(np.int64)
-    while parts.sum() < minimum:
-        parts[np.argmax(piece_lengths / parts)] += 1
-    return parts
-
-
-def _piece_positions(starts: np.ndarray, piece_lengths: np.ndarray, parts: np.ndarray) -> np.ndarray:
-    """Arc lengths of the output vertices: ``parts[p]`` equal steps from ``starts[p]``."""
-    return np.repeat(starts, parts) + _ramps(parts) * np.repeat(piece_lengths / parts, parts)
-
-
-def resample_loop(loop_xyz, length: float, *, fixed=None) -> tuple[np.ndarray, np.ndarray]:
-    """Resample a closed loop at a target edge length.
-
-    The loop is cut at the fixed vertices into pieces; each piece is divided
-    into ``round(piece_length / length)`` (at least 1) parts of equal arc
-    length, with the new vertices on the input loop.  A loop never gets
-    fewer than 3 vertices.
-
-    Parameters
-    ----------
-    loop_xyz : (k, d) float
-        Ordered closed loop, ``d`` 2 or 3.
-    length : float
-        Target edge length, in model units.
-    fixed : (f,) int, optional
-        Indices of vertices to keep exactly (corners).  Without them the loop
-        is one piece starting at vertex 0.  Two fixed vertices at the same
-        place give a zero-length edge.
-
-    Returns
-    -------
-    points : (m, d) float
-        The new loop.  It starts at the first fixed vertex (the smallest
-        index), or at vertex 0 when nothing is fixed.
-    fixed_out : (f,) int64
-        Output index of each fixed vertex, in loop order, i.e. of
-        ``np.unique(fixed)``; their coordinates are copied exactly.
-    """
-    vertices = _as_loop(loop_xyz, "loop_xyz", dims=(2, 3))
-    length = _as_length(length, "length")
-    fixed_in = _as_fixed(fixed, len(vertices))
-    closed = np.vstack([vertices, vertices[:1]])
-    _, cumulative = _arc_lengths(closed)
-    total = cumulative[-1]
-    if total <= 0:
-        raise InputError(f"loop_xyz has zero length (all {len(vertices)} vertices coincide); nothing to resample")
-
-    starts = fixed_in if len(fixed_in) else np.zeros(1, dtype=np.int64)
-    begin = cumulative[starts]
-    piece_lengths = np.diff(np.append(begin, begin[0] + total))
-    parts = _parts(piece_lengths, length, 3)
-    points = _interpolate(closed, cumulative, np.mod(_piece_positions(begin, piece_lengths, parts), total))
-    first = np.cumsum(parts) - parts
-    points[first] = vertices[starts]
-    return points, (first if len(fixed_in) else np.zeros(0, dtype=np.int64))
-
-
-def resample_polyline(points, length: float, *, fixed=None) -> tuple[np.ndarray, np.ndarray]:
-    """Resample an open polyline at a target edge length.
-
-    As :func:`resample_loop`, with both end points always fixed.
-
-    Parameters
-    ----------
-    points : (p, d) float
-        Ordered polyline, ``d`` 2 or 3.
-    length : float
-        Target edge length, in model units.
-    fixed : (f,) int, optional
-        Indices of further vertices to keep exactly.
-
-    Returns
-    -------
-    points : (m, d) float
-        The new polyline, from ``points[0]`` to ``points[-1]``.
-    fixed_out : (g,) int64
-        Output index of each fixed vertex in order along the polyline, end
-        points included, i.e. of ``np.unique([0, *fixed, p - 1])``.
-    """
-    vertices = _as_loop(points, "points", dims=(2, 3), minimum=2)
-    length = _as_length(length, "length")
-    fixed_in = np.unique(np.concatenate([[0, len(vertices) - 1], _as_fixed(fixed, len(vertices))]))
-    _, cumulative = _arc_lengths(vertices)
-    if cumulative[-1] <= 0:
-        raise InputError(f"points has zero length (all {len(vertices)} vertices coincide); nothing to resample")
-
-    begin = cumulative[fixed_in]
-    piece_lengths = np.diff(begin)
-    parts = _parts(piece_lengths, length, 1)
-    at = np.append(_piece_positions(begin[:-1], piece_lengths, parts), cumulative[-1])
-    resampled = _interpolate(vertices, cumulative, at)
-    fixed_out = np.append(np.cumsum(parts) - parts, len(at) - 1)
-    resampled[fixed_out] = vertices[fixed_in]
-    return resampled, fixed_out.astype(np.int64)
-
-
 def loop_area(loop_uv) -> float:
     """Signed area of a 2D loop by the shoelace formula.
 
@@ -191,7 +51,7 @@ def loop_area(loop_uv) -> float:
     float
         Positive for a counter-clockwise loop.
     """
-    vertices = _as_loop(loop_uv, "loop_uv")
+    vertices = _as_chain(loop_uv, "loop_uv")
     # Relative to a local origin: the shoelace sum cancels badly at UTM offsets.
     vertices = vertices - vertices.mean(axis=0)
     following = np.roll(vertices, -1, axis=0)
@@ -217,7 +77,7 @@ def points_in_loop(points_uv, loop_uv) -> np.ndarray:
         True inside.  Points exactly on the loop may fall either way.
     """
     query = _as_points(points_uv, "points_uv")
-    vertices = _as_loop(loop_uv, "loop_uv")
+    vertices = _as_chain(loop_uv, "loop_uv")
     lower, upper = vertices.min(axis=0), vertices.max(axis=0)
     inside = np.zeros(len(query), dtype=bool)
     if upper[1] <= lower[1]:
@@ -260,11 +120,6 @@ def points_in_loop(points_uv, loop_uv) -> np.ndarray:
         counts = np.bincount(owner[crosses] - lo, minlength=hi - lo)
         inside[candidates[lo:hi]] = counts % 2 == 1
     return inside
-
-
-def _ramps(lengths: np.ndarray) -> np.ndarray:
-    """``0, 1, .., l-1`` for each ``l`` in ``lengths``, concatenated."""
-    return np.arange(lengths.sum()) - np.repeat(np.cumsum(lengths) - lengths, lengths)
 
 
 def _reach(vertices: np.ndarray, scale: float, step: int) -> np.ndarray:
@@ -360,7 +215,7 @@ def corners(loop_uv, *, max_angle: float = 135.0, scale: float | None = None) ->
     (c,) int64
         Indices into ``loop_uv`` of the corners, increasing.
     """
-    vertices = _as_loop(loop_uv, "loop_uv")
+    vertices = _as_chain(loop_uv, "loop_uv")
     vertices = vertices - vertices.mean(axis=0)
     if not 0 < max_angle <= 360:
         raise InputError(f"max_angle must be in (0, 360] degrees, got {max_angle!r}")

@@ -6,7 +6,7 @@ import numpy as np
 
 from foldmesh.plc.assemble import unique_rows
 
-__all__ = ["surface_constraints", "inside_box"]
+__all__ = ["surface_constraints"]
 
 
 def surface_constraints(lines, surface: int, to_uv, outline_uv: np.ndarray, points=None):
@@ -54,8 +54,3 @@ def surface_constraints(lines, surface: int, to_uv, outline_uv: np.ndarray, poin
     uv = np.vstack([to_uv(xyz), outline_uv]) if len(xyz) else outline_uv
     xyz = np.vstack([xyz, np.full((m, 3), np.nan)])
     return uv, xyz, segments
-
-
-def inside_box(points: np.ndarray, lower, upper, *, tol: float) -> np.ndarray:
-    """Which (n, 3) points lie in the box grown by ``tol``; shape (n,)."""
-    return np.all((points >= np.asarray(lower) - tol) & (points <= np.asarray(upper) + tol), axis=1)

@@ -17,6 +17,7 @@ import numba
 import numpy as np
 
 from foldmesh.plc.intersect import chain_segments, intersect_meshes
+from foldmesh.resample import resample_loop, resample_polyline
 
 __all__ = ["Line", "intersection_lines", "insert_triple_points", "resample_lines", "segment_crossings", "loop_lines"]
 
@@ -255,18 +256,23 @@ def _at(segment: np.ndarray, t: float) -> np.ndarray:
     return segment[0] + t * (segment[1] - segment[0])
 
 
+def _nearest_segment(segments: np.ndarray, p: np.ndarray) -> tuple[int, float, float]:
+    """The segment of (s, 2, 3) ``segments`` nearest to ``p``: its index, the parameter there, the distance."""
+    d = segments[:, 1] - segments[:, 0]
+    t = np.clip(np.einsum("ij,ij->i", p - segments[:, 0], d) / np.maximum(np.einsum("ij,ij->i", d, d), 1e-300), 0, 1)
+    dist = np.linalg.norm(segments[:, 0] + t[:, None] * d - p, axis=1)
+    i = int(np.argmin(dist))
+    return i, float(t[i]), float(dist[i])
+
+
 def _find_line(pair, p, lines, tol):
     best = None
     for k, line in enumerate(lines):
         if line.pair != pair:
             continue
-        seg = _segments(line.points, line.closed)
-        d = seg[:, 1] - seg[:, 0]
-        t = np.clip(np.einsum("ij,ij->i", p - seg[:, 0], d) / np.maximum(np.einsum("ij,ij->i", d, d), 1e-300), 0, 1)
-        dist = np.linalg.norm(seg[:, 0] + t[:, None] * d - p, axis=1)
-        i = int(np.argmin(dist))
-        if best is None or dist[i] < best[0]:
-            best = (dist[i], k, i, float(t[i]))
+        i, t, dist = _nearest_segment(_segments(line.points, line.closed), p)
+        if best is None or dist < best[0]:
+            best = (dist, k, i, t)
     if best is None or best[0] > 1e3 * tol:
         return None
     return best[1], best[2], best[3]
@@ -278,7 +284,8 @@ def _insert(line: Line, inserts, tol: float) -> Line:
     if not inserts:
         return Line(line.pair, points, line.closed, np.array(sorted(fixed), dtype=np.int64))
     n = len(points)
-    seg_len = np.linalg.norm(_segments(points, line.closed)[:, 1] - _segments(points, line.closed)[:, 0], axis=1)
+    segments = _segments(points, line.closed)
+    seg_len = np.linalg.norm(segments[:, 1] - segments[:, 0], axis=1)
     new_nodes = []  # (position along the line, point, existing index or -1)
     for seg, t, p in inserts:
         if t * seg_len[seg] <= tol:
@@ -311,39 +318,10 @@ def resample_lines(lines: list[Line], lengths) -> list[Line]:
     """Resample every line between its fixed nodes at ``lengths[k]``; fixed nodes keep their coordinates."""
     out = []
     for line, length in zip(lines, lengths):
-        points, fixed = _resample(line.points, line.closed, line.fixed, length)
+        resample = resample_loop if line.closed else resample_polyline
+        points, fixed = resample(line.points, length, fixed=line.fixed)
         out.append(Line(line.pair, points, line.closed, fixed))
     return out
-
-
-def _resample(points: np.ndarray, closed: bool, fixed: np.ndarray, length: float):
-    if closed:
-        if len(fixed) == 0:
-            fixed = np.array([0])
-        start = int(fixed[0])
-        points = np.vstack([np.roll(points, -start, axis=0), np.roll(points, -start, axis=0)[:1]])
-        fixed = np.append(np.sort((fixed - start) % (len(points) - 1)), len(points) - 1)
-    seg = np.linalg.norm(np.diff(points, axis=0), axis=1)
-    arc = np.concatenate([[0.0], np.cumsum(seg)])
-    pieces = [points[:1]]
-    fixed_out = [0]
-    for a, b in zip(fixed[:-1], fixed[1:]):
-        total = arc[b] - arc[a]
-        count = max(int(round(total / length)), 1)
-        targets = arc[a] + total * np.arange(1, count + 1) / count
-        new = np.column_stack([np.interp(targets, arc[a: b + 1], points[a: b + 1, k]) for k in range(3)])
-        new[-1] = points[b]  # exact coordinates of the fixed node
-        pieces.append(new)
-        fixed_out.append(fixed_out[-1] + count)
-    result = np.vstack(pieces)
-    fixed_out = np.array(fixed_out, dtype=np.int64)
-    if closed:
-        result = result[:-1]
-        fixed_out = fixed_out[:-1]
-        if len(result) < 3:
-            # A closed loop needs at least three nodes to stay a loop.
-            return _resample(points[:-1], True, np.array([0]), np.linalg.norm(np.diff(points, axis=0), axis=1).sum() / 3.01)
-    return result, fixed_out
 
 
 def loop_lines(lines: list[Line], rings: dict[int, list[np.ndarray]], *, tol: float) -> tuple[list[Line], dict]:
@@ -375,14 +353,11 @@ def loop_lines(lines: list[Line], rings: dict[int, list[np.ndarray]], *, tol: fl
         count = 0
         for loop in loops:
             segs = _segments(loop, True)
-            d = segs[:, 1] - segs[:, 0]
             inserts = []
             for p in points:
-                t = np.clip(np.einsum("ij,ij->i", p - segs[:, 0], d) / np.einsum("ij,ij->i", d, d), 0, 1)
-                dist = np.linalg.norm(segs[:, 0] + t[:, None] * d - p, axis=1)
-                i = int(np.argmin(dist))
-                if dist[i] <= tol:
-                    inserts.append((i, float(t[i]), p))
+                i, t, dist = _nearest_segment(segs, p)
+                if dist <= tol:
+                    inserts.append((i, t, p))
             count += len(inserts)
             out.append(_insert(Line((k, k), loop, True, np.zeros(0, dtype=np.int64)), inserts, tol))
         ends[k] = count

@@ -126,7 +126,8 @@ def well_nodes(points: np.ndarray, meshes, accept, *, lower, upper, length: floa
     crossings : dict
         Surface index -> (c, 3) crossing points.
     """
-    from foldmesh.plc.network import _clip, _resample
+    from foldmesh.plc.network import _clip
+    from foldmesh.resample import resample_polyline
 
     pieces, crossings = [], {}
     for piece, _ in _clip(np.asarray(points, float), False, lower, upper):
@@ -141,7 +142,7 @@ def well_nodes(points: np.ndarray, meshes, accept, *, lower, upper, length: floa
         hits = np.vstack(found) if found else np.zeros((0, 5))
         hits = hits[np.lexsort((hits[:, 1], hits[:, 0]))]
         nodes, fixed = insert_nodes(piece, hits, tol=tol)
-        resampled, _ = _resample(nodes, False, fixed, length)
+        resampled, _ = resample_polyline(nodes, length, fixed=fixed)
         pieces.append(resampled)
     return pieces, {k: np.vstack(v) for k, v in crossings.items()}
 

@@ -25,7 +25,7 @@ from scipy.interpolate import RBFInterpolator
 from scipy.spatial import cKDTree
 
 from foldmesh.errors import SurfaceError
-from foldmesh.surface.sheet import _subdivide
+from foldmesh.surface.project import subdivide_loop
 from foldmesh.surface.triangulate import grid_mesh
 
 __all__ = ["MappedSheet", "SurfaceMap", "fit_map", "closest_points"]
@@ -292,7 +292,7 @@ class MappedSheet:
 
     def outline(self, corners: np.ndarray, length: float) -> np.ndarray:
         """The closed outline of the region to triangulate (``corners`` are not needed): (k, 2), CCW."""
-        return _subdivide(self.outline_loop, length)
+        return subdivide_loop(self.outline_loop, length)
 
     def rings(self, spacing: float) -> list[np.ndarray]:
         """A folded sheet is not finite: no loops."""
@@ -305,7 +305,7 @@ class MappedSheet:
         inside = _inside_loop(q, self.region)
         if extension <= 0:
             return inside
-        dense = _subdivide(self.region, 0.1 * extension)
+        dense = subdivide_loop(self.region, 0.1 * extension)
         near, _ = cKDTree(dense).query(q, distance_upper_bound=extension)
         return inside | np.isfinite(near)
 

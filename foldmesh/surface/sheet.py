@@ -9,6 +9,7 @@ from scipy.spatial import ConvexHull
 
 from foldmesh.datatypes import PlaneFrame
 from foldmesh.surface.interpolate import HeightField
+from foldmesh.surface.project import subdivide_loop
 from foldmesh.surface.triangulate import grid_mesh, triangulate
 
 __all__ = ["Sheet", "box_face_sheets", "BOX_FACE_NAMES"]
@@ -89,7 +90,7 @@ class Sheet:
         repeated.  Every intersection line of the sheet lies inside it.
         """
         uv = self.to_uv(corners)
-        return _subdivide(uv[ConvexHull(uv).vertices], length)
+        return subdivide_loop(uv[ConvexHull(uv).vertices], length)
 
     def rings(self, spacing: float) -> list[np.ndarray]:
         """The loops of a finite sheet, each subdivided at ``spacing``: list of (k, 3) points.
@@ -97,7 +98,7 @@ class Sheet:
         They are exactly the boundary of :meth:`working_mesh`, so intersection
         lines of the working mesh end on their edges.
         """
-        return [self.lift(_subdivide(self.to_uv(loop), spacing)) for loop in self.loops]
+        return [self.lift(subdivide_loop(self.to_uv(loop), spacing)) for loop in self.loops]
 
     def working_mesh(self, corners: np.ndarray, spacing: float) -> tuple[np.ndarray, np.ndarray]:
         """A grid mesh of the sheet covering the projection of ``corners`` (k, 3).
@@ -105,7 +106,7 @@ class Sheet:
         Planar sheets need only two triangles, curved ones a grid of ``spacing``.
         """
         if self.finite:
-            ring = _subdivide(self.to_uv(self.loops[0]), spacing)
+            ring = subdivide_loop(self.to_uv(self.loops[0]), spacing)
             index = np.arange(len(ring))
             uv, triangles = triangulate(ring, np.column_stack([index, np.roll(index, -1)]), length=spacing,
                                         min_angle=20.0, name=self.name)
@@ -115,15 +116,6 @@ class Sheet:
         step = spacing if self.height is not None else float(np.max(upper - lower))
         grid_uv, triangles = grid_mesh(lower, upper, step)
         return self.lift(grid_uv), triangles
-
-
-def _subdivide(loop: np.ndarray, length: float) -> np.ndarray:
-    """Split every edge of a closed (k, 2) loop into equal parts no longer than ``length``."""
-    nxt = np.roll(loop, -1, axis=0)
-    counts = np.maximum(np.ceil(np.linalg.norm(nxt - loop, axis=1) / length).astype(int), 1)
-    owner = np.repeat(np.arange(len(loop)), counts)
-    t = (np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)) / np.repeat(counts, counts)
-    return loop[owner] + t[:, None] * (nxt[owner] - loop[owner])
 
 
 def box_face_sheets(lower, upper, *, first_marker: int, length: float) -> list[Sheet]:
