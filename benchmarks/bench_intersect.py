@@ -23,10 +23,10 @@ import numpy as np
 import pyvista as pv
 
 try:
-    from foldmesh.plc.intersect import chain_segments, intersect_meshes
+    from foldmesh.geometry.intersect import chain_segments, intersect_meshes
 except ModuleNotFoundError:  # run as a script from a source checkout
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-    from foldmesh.plc.intersect import chain_segments, intersect_meshes
+    from foldmesh.geometry.intersect import chain_segments, intersect_meshes
 
 SIDE = 10_000.0
 DEFAULT_SIZES = (50_000, 200_000)

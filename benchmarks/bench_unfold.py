@@ -44,7 +44,7 @@ TIMEOUT = 900
 
 
 def _cloud(n: int):
-    from foldmesh.datasets_folds import recumbent_fold
+    from foldmesh.datasets.folds import recumbent_fold
 
     fold = recumbent_fold()
     points = fold.sample(n, noise=2.0, seed=0)

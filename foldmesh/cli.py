@@ -186,7 +186,7 @@ def add_info_args(parser: argparse.ArgumentParser) -> None:
 
 
 def run_info(args) -> int:
-    from foldmesh.describe import describe_file, format_description
+    from foldmesh.report.describe import describe_file, format_description
 
     print("\n".join(format_description(describe_file(args.file))))
     return 0

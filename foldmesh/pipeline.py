@@ -16,12 +16,13 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from foldmesh import boundary, io, plc, routing, surface, unfold, volume
+from foldmesh import boundary, io, plc, surface, unfold, volume
+from foldmesh.surface import routing
 from foldmesh.datatypes import PLC, PointCloud, TriSurface
 from foldmesh.errors import InputError, IntersectionError, ModelError, SurfaceError
 from foldmesh.model import Model, SurfaceSpec
-from foldmesh.quality import quality_summary, tet_volumes
-from foldmesh.summary import build_summary
+from foldmesh.geometry.quality import quality_summary, tet_volumes
+from foldmesh.report.summary import build_summary
 from foldmesh.tol import Tolerance
 
 __all__ = ["mesh", "MeshResult", "STAGES"]

@@ -12,7 +12,7 @@ from foldmesh.datatypes import PointCloud
 from foldmesh.model import Box, MeshOptions, Model, SurfaceSpec, UnitSpec
 from foldmesh.pipeline import mesh
 from foldmesh.plc import edge_incidence
-from foldmesh.quality import tet_volumes
+from foldmesh.geometry.quality import tet_volumes
 
 BOX = Box((0.0, 0.0, -1000.0), (2000.0, 1500.0, 0.0))
 

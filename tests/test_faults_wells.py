@@ -12,7 +12,7 @@ from foldmesh.cli import main
 from foldmesh.datasets import dying_fault_model, fault_offset_model, fracture_well_model
 from foldmesh.pipeline import mesh
 from foldmesh.plc import edge_incidence
-from foldmesh.quality import tet_volumes
+from foldmesh.geometry.quality import tet_volumes
 
 
 def _marker(result, name):

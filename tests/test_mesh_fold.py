@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from scipy.spatial import cKDTree
 
 from foldmesh.boundary import mesh_loops
-from foldmesh.datasets_folds import recumbent_fold_model
+from foldmesh.datasets.folds import recumbent_fold_model
 from foldmesh.datatypes import TriSurface
 from foldmesh.errors import UnfoldError
 from foldmesh.io.output import write_result
@@ -178,7 +178,7 @@ def test_fold_patch_keeps_its_boundary_in_surfaces_vtu(recumbent, patch_run):
 
 def test_upright_fold_source_is_unfolded_by_default():
     """The overturned antiform that PCA refuses meshes with the default unfold = "auto", on its input triangles."""
-    from foldmesh.datasets_folds import upright_fold
+    from foldmesh.datasets.folds import upright_fold
     from foldmesh.model import MeshOptions, Model, SurfaceSpec
 
     fold = upright_fold()

@@ -10,7 +10,7 @@ import triangle
 from scipy.spatial import cKDTree
 
 from foldmesh.boundary import mesh_loops
-from foldmesh.datasets_folds import Fold, upright_fold
+from foldmesh.datasets.folds import Fold, upright_fold
 from foldmesh.datatypes import PointCloud, TriSurface
 from foldmesh.errors import ModelError, SurfaceError, UnfoldError
 from foldmesh.io import read

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from helpers import tet_face_keys
 
-from foldmesh.quality import tet_volumes
+from foldmesh.geometry.quality import tet_volumes
 
 
 def test_every_tet_has_positive_volume_and_the_box_is_filled(demo):

@@ -1,7 +1,7 @@
 """The boundary of a raw 3D cloud by the angular-gap criterion, chained into one closed loop.
 
 No projection is made: each point's tangent plane comes from PCA of its own
-neighbours (:mod:`foldmesh.neighbors`), so the method works on folds whose
+neighbours (:mod:`foldmesh.geometry.neighbors`), so the method works on folds whose
 limbs overlap in every plane.
 
 1. Per point, its ``k`` nearest neighbours near the tangent plane are
@@ -38,9 +38,9 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components, dijkstra
 from scipy.spatial import cKDTree
 
-from foldmesh.resample import _as_points
+from foldmesh.geometry.validate import as_points
 from foldmesh.errors import SurfaceError
-from foldmesh.neighbors import Neighbourhood, chord_tilt, neighbourhood, orient_normals, surface_graph
+from foldmesh.geometry.neighbors import Neighbourhood, chord_tilt, neighbourhood, orient_normals, surface_graph
 
 __all__ = ["angular_gaps", "angular_gap_loop", "GAP_NEIGHBOURS", "MAX_GAP"]
 
@@ -52,7 +52,7 @@ logger = logging.getLogger(__name__)
 GAP_NEIGHBOURS = 32
 #: Default gap (degrees) above which a point is on the boundary.
 MAX_GAP = 90.0
-#: Neighbours whose chord is steeper than this (degrees, :func:`~foldmesh.neighbors.chord_tilt`) lie on another limb.
+#: Neighbours whose chord is steeper than this (degrees, :func:`~foldmesh.geometry.neighbors.chord_tilt`) lie on another limb.
 _TILT = 40.0
 #: Graph radius for chaining, in sampling lengths (``sqrt(area per point)``), and its growth when the loop
 #: does not close.
@@ -96,7 +96,7 @@ def angular_gaps(points, *, k: int = GAP_NEIGHBOURS,
         Unit direction bisecting the largest gap: away from the surface at
         a boundary point.
     """
-    points = _as_points(points, "points", dims=(3,))
+    points = as_points(points, "points", dims=(3,))
     hood = hood if hood is not None else neighbourhood(points, k=k)
     k = min(k, hood.indices.shape[1])
     idx = hood.indices[:, :k]
@@ -164,7 +164,7 @@ def angular_gap_loop(
         close into a loop (a gap in the boundary wider than the largest
         chaining radius).
     """
-    points = _as_points(points, "points", dims=(3,))
+    points = as_points(points, "points", dims=(3,))
     if len(points) < 8:
         raise SurfaceError(f"surface {name!r}: the angular-gap boundary needs at least 8 points, got {len(points)}")
     if not 0 < max_gap < 360:

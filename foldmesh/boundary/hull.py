@@ -16,7 +16,7 @@ from scipy.sparse.csgraph import connected_components
 from scipy.spatial import ConvexHull, Delaunay, QhullError, cKDTree
 
 from foldmesh.errors import InputError, SurfaceError
-from foldmesh.resample import _as_points
+from foldmesh.geometry.validate import as_points
 from foldmesh.tol import Tolerance
 
 __all__ = ["ALPHA_FACTOR", "convex_loop", "spacing", "alpha_loop"]
@@ -103,7 +103,7 @@ def convex_loop(uv, *, tol: Tolerance | None = None) -> np.ndarray:
     SurfaceError
         Fewer than 3 distinct points, or collinear points.
     """
-    points = _as_points(uv, "uv")
+    points = as_points(uv, "uv")
     tol = tol or Tolerance.from_points(points)
     keep = _unique_rows(points)
     centred = _centred(points[keep])
@@ -139,7 +139,7 @@ def spacing(uv) -> float:
     SurfaceError
         Fewer than 2 distinct points.
     """
-    points = _as_points(uv, "uv", dims=(2, 3))
+    points = as_points(uv, "uv", dims=(2, 3))
     distinct = points[_unique_rows(points)]
     if len(distinct) < 2:
         raise SurfaceError(
@@ -274,7 +274,7 @@ def alpha_loop(uv, *, alpha: float | None = None, tol: Tolerance | None = None) 
         Fewer than 3 distinct points, collinear points, or a given ``alpha``
         so small that no triangle is kept.
     """
-    points = _as_points(uv, "uv")
+    points = as_points(uv, "uv")
     tol = tol or Tolerance.from_points(points)
     keep_rows = _unique_rows(points)
     centred = _centred(points[keep_rows])

@@ -10,15 +10,8 @@ from __future__ import annotations
 import numpy as np
 
 from foldmesh.errors import InputError
-from foldmesh.resample import (  # noqa: F401  (resample_* re-exported)
-    _arc_lengths,
-    _as_chain,
-    _as_length,
-    _as_points,
-    _ramps,
-    resample_loop,
-    resample_polyline,
-)
+from foldmesh.geometry.resample import arc_lengths, ramps, resample_loop, resample_polyline  # noqa: F401
+from foldmesh.geometry.validate import as_chain, as_length, as_points
 
 __all__ = ["corners", "resample_loop", "resample_polyline", "loop_area", "points_in_loop"]
 
@@ -51,7 +44,7 @@ def loop_area(loop_uv) -> float:
     float
         Positive for a counter-clockwise loop.
     """
-    vertices = _as_chain(loop_uv, "loop_uv")
+    vertices = as_chain(loop_uv, "loop_uv")
     # Relative to a local origin: the shoelace sum cancels badly at UTM offsets.
     vertices = vertices - vertices.mean(axis=0)
     following = np.roll(vertices, -1, axis=0)
@@ -76,8 +69,8 @@ def points_in_loop(points_uv, loop_uv) -> np.ndarray:
     (n,) bool
         True inside.  Points exactly on the loop may fall either way.
     """
-    query = _as_points(points_uv, "points_uv")
-    vertices = _as_chain(loop_uv, "loop_uv")
+    query = as_points(points_uv, "points_uv")
+    vertices = as_chain(loop_uv, "loop_uv")
     lower, upper = vertices.min(axis=0), vertices.max(axis=0)
     inside = np.zeros(len(query), dtype=bool)
     if upper[1] <= lower[1]:
@@ -101,7 +94,7 @@ def points_in_loop(points_uv, loop_uv) -> np.ndarray:
     first_bin = bin_of(np.minimum(a[:, 1], b[:, 1]))
     spans = bin_of(np.maximum(a[:, 1], b[:, 1])) - first_bin + 1
     entry_edge = np.repeat(np.arange(len(a)), spans)
-    entry_bin = np.repeat(first_bin, spans) + _ramps(spans)
+    entry_bin = np.repeat(first_bin, spans) + ramps(spans)
     order = np.argsort(entry_bin, kind="stable")
     entry_edge = entry_edge[order]
     bin_start = np.searchsorted(entry_bin[order], np.arange(n_bins + 1))
@@ -111,7 +104,7 @@ def points_in_loop(points_uv, loop_uv) -> np.ndarray:
     bounds = np.searchsorted(np.cumsum(per_point), np.arange(0, per_point.sum(), _CHUNK_PAIRS), side="right")
     for lo, hi in zip(bounds, np.append(bounds[1:], len(candidates))):
         owner = np.repeat(np.arange(lo, hi), per_point[lo:hi])
-        edge = entry_edge[np.repeat(bin_start[point_bin[lo:hi]], per_point[lo:hi]) + _ramps(per_point[lo:hi])]
+        edge = entry_edge[np.repeat(bin_start[point_bin[lo:hi]], per_point[lo:hi]) + ramps(per_point[lo:hi])]
         ay, by = a[edge, 1], b[edge, 1]
         straddles = (ay > py[owner]) != (by > py[owner])
         dy = np.where(straddles, by - ay, 1.0)
@@ -215,11 +208,11 @@ def corners(loop_uv, *, max_angle: float = 135.0, scale: float | None = None) ->
     (c,) int64
         Indices into ``loop_uv`` of the corners, increasing.
     """
-    vertices = _as_chain(loop_uv, "loop_uv")
+    vertices = as_chain(loop_uv, "loop_uv")
     vertices = vertices - vertices.mean(axis=0)
     if not 0 < max_angle <= 360:
         raise InputError(f"max_angle must be in (0, 360] degrees, got {max_angle!r}")
-    edges, cumulative = _arc_lengths(np.vstack([vertices, vertices[:1]]))
+    edges, cumulative = arc_lengths(np.vstack([vertices, vertices[:1]]))
     total = cumulative[-1]
     if total <= 0:
         raise InputError(f"loop_uv has zero length (all {len(vertices)} vertices coincide); it has no corners")
@@ -228,7 +221,7 @@ def corners(loop_uv, *, max_angle: float = 135.0, scale: float | None = None) ->
             scale = 0.5 * edges[edges > 0].min()
         else:
             scale = min(CORNER_SCALE_EDGES * float(np.median(edges)), total / 8)
-    scale = min(_as_length(scale, "scale"), total / 2)
+    scale = min(as_length(scale, "scale"), total / 2)
 
     angles = _interior_angles(vertices, scale)
     if loop_area(vertices) < 0:

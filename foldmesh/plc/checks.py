@@ -11,7 +11,7 @@ import numpy as np
 from foldmesh.datatypes import PLC
 from foldmesh.errors import PLCError
 from foldmesh.plc.assemble import edge_incidence
-from foldmesh.plc.intersect import self_intersections
+from foldmesh.geometry.intersect import self_intersections
 
 __all__ = ["check_plc", "triangle_areas"]
 

@@ -16,10 +16,11 @@ from dataclasses import dataclass, field
 import numba
 import numpy as np
 
-from foldmesh.plc.intersect import chain_segments, intersect_meshes
-from foldmesh.resample import resample_loop, resample_polyline
+from foldmesh.geometry.intersect import chain_segments, intersect_meshes
+from foldmesh.geometry.resample import resample_loop, resample_polyline
+from foldmesh.geometry.segments import clip_polyline, polyline_segments, segment_crossings
 
-__all__ = ["Line", "intersection_lines", "insert_triple_points", "resample_lines", "segment_crossings", "loop_lines"]
+__all__ = ["Line", "intersection_lines", "insert_triple_points", "resample_lines", "loop_lines"]
 
 log = logging.getLogger(__name__)
 
@@ -73,7 +74,7 @@ def intersection_lines(meshes, boxes, *, clip_lower, clip_upper, tol: float, qua
             if len(segments) == 0:
                 continue
             pieces = [piece for points, closed in chain_segments(segments, tol=tol)
-                      for piece in _clip(points, closed, clip_lower, clip_upper)]
+                      for piece in clip_polyline(points, closed, clip_lower, clip_upper)]
             keyed = [_canonical(points, closed, clip_lower, quantize) for points, closed in pieces]
             keyed.sort(key=lambda item: item[0])
             lines.extend(Line((i, j), points, closed) for _, points, closed in keyed)
@@ -92,102 +93,6 @@ def _canonical(points: np.ndarray, closed: bool, origin, quantize):
     elif keys[-1] < keys[0]:
         points, keys = points[::-1].copy(), keys[::-1]
     return keys[0], points, closed
-
-
-def _clip(points: np.ndarray, closed: bool, lower, upper):
-    """Pieces of a polyline inside a box (Liang-Barsky clipping of every segment)."""
-    seg = _segments(points, closed)
-    p, d = seg[:, 0], seg[:, 1] - seg[:, 0]
-    lower, upper = np.asarray(lower, float), np.asarray(upper, float)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t_lo = (lower - p) / d
-        t_hi = (upper - p) / d
-    t_enter = np.where(d == 0, np.where(p >= lower, -np.inf, np.inf), np.minimum(t_lo, t_hi))
-    t_exit = np.where(d == 0, np.where(p <= upper, np.inf, -np.inf), np.maximum(t_lo, t_hi))
-    a = np.clip(t_enter.max(axis=1), 0.0, 1.0)
-    b = np.clip(t_exit.min(axis=1), 0.0, 1.0)
-    valid = b > a
-    if valid.all() and np.all(a == 0) and np.all(b == 1):
-        return [(points, closed)]
-    if not valid.any():
-        return []
-    # A piece continues from one segment to the next when both are kept whole at the joint.
-    joins = valid[:-1] & valid[1:] & (b[:-1] == 1.0) & (a[1:] == 0.0)
-    idx = np.flatnonzero(valid)
-    starts = [i for i in idx if i == 0 or not joins[i - 1]]
-    pieces = []
-    for i in starts:
-        j = i
-        while j + 1 < len(seg) and joins[j]:
-            j += 1
-        body = [p[i] + a[i] * d[i]] + [seg[k, 1] for k in range(i, j)] + [p[j] + b[j] * d[j]]
-        pieces.append(np.array(body))
-    if closed and len(pieces) > 1 and valid[0] and valid[-1] and a[0] == 0.0 and b[-1] == 1.0:
-        # The first and last pieces meet at the closing node.
-        pieces[0] = np.vstack([pieces.pop()[:-1], pieces[0]])
-    return [(piece, False) for piece in pieces]
-
-
-@numba.njit(cache=True)
-def _crossings(a, b, eps):
-    # a: (n, 2, 2) segments, b: (m, 2, 2) segments. Returns rows (i, j, s, t) of proper or end crossings.
-    out = []
-    for i in range(a.shape[0]):
-        ax0 = min(a[i, 0, 0], a[i, 1, 0])
-        ax1 = max(a[i, 0, 0], a[i, 1, 0])
-        ay0 = min(a[i, 0, 1], a[i, 1, 1])
-        ay1 = max(a[i, 0, 1], a[i, 1, 1])
-        rx = a[i, 1, 0] - a[i, 0, 0]
-        ry = a[i, 1, 1] - a[i, 0, 1]
-        for j in range(b.shape[0]):
-            if max(b[j, 0, 0], b[j, 1, 0]) < ax0 - eps or min(b[j, 0, 0], b[j, 1, 0]) > ax1 + eps:
-                continue
-            if max(b[j, 0, 1], b[j, 1, 1]) < ay0 - eps or min(b[j, 0, 1], b[j, 1, 1]) > ay1 + eps:
-                continue
-            sx = b[j, 1, 0] - b[j, 0, 0]
-            sy = b[j, 1, 1] - b[j, 0, 1]
-            den = rx * sy - ry * sx
-            if den == 0.0:
-                continue
-            qx = b[j, 0, 0] - a[i, 0, 0]
-            qy = b[j, 0, 1] - a[i, 0, 1]
-            s = (qx * sy - qy * sx) / den
-            t = (qx * ry - qy * rx) / den
-            la = np.sqrt(rx * rx + ry * ry)
-            lb = np.sqrt(sx * sx + sy * sy)
-            if -eps / la <= s <= 1 + eps / la and -eps / lb <= t <= 1 + eps / lb:
-                out.append((float(i), float(j), min(max(s, 0.0), 1.0), min(max(t, 0.0), 1.0)))
-    res = np.empty((len(out), 4))
-    for k in range(len(out)):
-        res[k, 0], res[k, 1], res[k, 2], res[k, 3] = out[k]
-    return res
-
-
-def segment_crossings(a: np.ndarray, b: np.ndarray, *, eps: float) -> np.ndarray:
-    """Crossings of two sets of 2D segments.
-
-    Parameters
-    ----------
-    a : (n, 2, 2) float
-    b : (m, 2, 2) float
-    eps : float
-        Segments that pass within about ``eps`` of each other's end count as
-        crossing there.
-
-    Returns
-    -------
-    (k, 4) float
-        Rows ``(i, j, s, t)``: segment ``a[i]`` at parameter ``s`` meets
-        ``b[j]`` at parameter ``t``.
-    """
-    if len(a) == 0 or len(b) == 0:
-        return np.zeros((0, 4))
-    return _crossings(np.ascontiguousarray(a, float), np.ascontiguousarray(b, float), float(eps))
-
-
-def _segments(points: np.ndarray, closed: bool) -> np.ndarray:
-    nxt = np.roll(points, -1, axis=0) if closed else points[1:]
-    return np.stack([points[: len(nxt)], nxt], axis=1)
 
 
 def insert_triple_points(lines: list[Line], to_uv, *, tol: float) -> tuple[list[Line], np.ndarray]:
@@ -219,7 +124,7 @@ def insert_triple_points(lines: list[Line], to_uv, *, tol: float) -> tuple[list[
     inserts: list[list[tuple[int, float, np.ndarray]]] = [[] for _ in lines]
     found: list[np.ndarray] = []
     for a, members in by_surface.items():
-        segs = {k: _segments(lines[k].points, lines[k].closed) for k in members}
+        segs = {k: polyline_segments(lines[k].points, lines[k].closed) for k in members}
         uv = {k: to_uv[a](s.reshape(-1, 3)).reshape(-1, 2, 2) for k, s in segs.items()}
         for x, kx in enumerate(members):
             for ky in members[x + 1:]:
@@ -270,7 +175,7 @@ def _find_line(pair, p, lines, tol):
     for k, line in enumerate(lines):
         if line.pair != pair:
             continue
-        i, t, dist = _nearest_segment(_segments(line.points, line.closed), p)
+        i, t, dist = _nearest_segment(polyline_segments(line.points, line.closed), p)
         if best is None or dist < best[0]:
             best = (dist, k, i, t)
     if best is None or best[0] > 1e3 * tol:
@@ -284,7 +189,7 @@ def _insert(line: Line, inserts, tol: float) -> Line:
     if not inserts:
         return Line(line.pair, points, line.closed, np.array(sorted(fixed), dtype=np.int64))
     n = len(points)
-    segments = _segments(points, line.closed)
+    segments = polyline_segments(points, line.closed)
     seg_len = np.linalg.norm(segments[:, 1] - segments[:, 0], axis=1)
     new_nodes = []  # (position along the line, point, existing index or -1)
     for seg, t, p in inserts:
@@ -352,7 +257,7 @@ def loop_lines(lines: list[Line], rings: dict[int, list[np.ndarray]], *, tol: fl
         points = np.vstack(points) if points else np.zeros((0, 3))
         count = 0
         for loop in loops:
-            segs = _segments(loop, True)
+            segs = polyline_segments(loop, True)
             inserts = []
             for p in points:
                 i, t, dist = _nearest_segment(segs, p)

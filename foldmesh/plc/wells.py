@@ -126,11 +126,11 @@ def well_nodes(points: np.ndarray, meshes, accept, *, lower, upper, length: floa
     crossings : dict
         Surface index -> (c, 3) crossing points.
     """
-    from foldmesh.plc.network import _clip
-    from foldmesh.resample import resample_polyline
+    from foldmesh.geometry.segments import clip_polyline
+    from foldmesh.geometry.resample import resample_polyline
 
     pieces, crossings = [], {}
-    for piece, _ in _clip(np.asarray(points, float), False, lower, upper):
+    for piece, _ in clip_polyline(np.asarray(points, float), False, lower, upper):
         found = []
         for k, (vertices, faces) in enumerate(meshes):
             hits = segment_triangle_crossings(piece, vertices, faces, tol=tol)

@@ -132,7 +132,7 @@ def _match_materials(tetgen: MeshData, tetwild: MeshData) -> dict[int, int]:
     TetWild material is looked up in the TetGen mesh at the centroid of its
     largest tetrahedron (well inside: its inradius exceeds TetWild's envelope).
     """
-    from foldmesh.quality import tet_volumes
+    from foldmesh.geometry.quality import tet_volumes
     from foldmesh.volume import locate_points
 
     vols = tet_volumes(tetwild.points, tetwild.tets)

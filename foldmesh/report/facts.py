@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from foldmesh.proximity import closest_on_triangles
-from foldmesh.quality import aspect_ratio, dihedral_angles, radius_edge_ratio, statistics, tet_volumes
+from foldmesh.geometry.proximity import closest_on_triangles
+from foldmesh.geometry.quality import aspect_ratio, dihedral_angles, radius_edge_ratio, statistics, tet_volumes
 
 __all__ = ["METRICS", "quality_arrays", "mesh_facts", "histogram", "boundary_distance", "triangle_areas"]
 

@@ -20,7 +20,8 @@ from scipy.sparse.csgraph import connected_components
 
 from foldmesh.datatypes import PlaneFrame
 from foldmesh.errors import SurfaceError, UnfoldError
-from foldmesh.surface.project import SurfaceProjection, remesh, subdivide_loop
+from foldmesh.geometry.resample import subdivide_loop
+from foldmesh.surface.project import SurfaceProjection, remesh
 from foldmesh.surface.sheet import Sheet
 
 __all__ = ["MeshSheet", "OUTLINE_GROWTH"]

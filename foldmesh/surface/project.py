@@ -25,9 +25,10 @@ from scipy.spatial import cKDTree
 
 from foldmesh.datatypes import PlaneFrame
 from foldmesh.errors import SurfaceError, UnfoldError
+from foldmesh.geometry.resample import subdivide_loop
 from foldmesh.surface.triangulate import triangulate
 
-__all__ = ["SurfaceProjection", "remesh", "subdivide_loop"]
+__all__ = ["SurfaceProjection", "remesh", "hole_seed"]
 
 #: Barycentric slack (dimensionless) for a point on a triangle's edge to count as inside.
 INSIDE_SLACK = 1e-9
@@ -291,28 +292,7 @@ class SurfaceProjection:
             )
 
 
-def subdivide_loop(points: np.ndarray, length: float) -> np.ndarray:
-    """Split every edge of a closed (k, d) loop into equal parts no longer than ``length``.
-
-    The loop's own points are kept, in order (the first is not repeated);
-    new points lie on the straight edges, so a loop of a triangulated
-    surface stays exactly on its boundary edges.
-
-    Returns
-    -------
-    (p, d) float
-    """
-    points = np.asarray(points, dtype=float)
-    nxt = np.roll(points, -1, axis=0)
-    counts = np.maximum(np.ceil(np.linalg.norm(nxt - points, axis=1) / length).astype(np.int64), 1)
-    owner = np.repeat(np.arange(len(points)), counts)
-    t = (np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)) / np.repeat(counts, counts)
-    out = points[owner] + t[:, None] * (nxt[owner] - points[owner])
-    out[t == 0] = points[owner[t == 0]]  # exact copies, not a + 0 * (b - a)
-    return out
-
-
-def _hole_seed(loop_uv: np.ndarray, name: str) -> np.ndarray:
+def hole_seed(loop_uv: np.ndarray, name: str) -> np.ndarray:
     """A point strictly inside a simple (k, 2) polygon: the centroid of its largest triangle."""
     import triangle as tr
 
@@ -324,7 +304,6 @@ def _hole_seed(loop_uv: np.ndarray, name: str) -> np.ndarray:
         raise SurfaceError(f"surface {name!r}: a hole of {k} boundary vertices has no area in the parameter plane")
     verts = np.asarray(result["vertices"], dtype=float)
     return verts[tris[np.argmax(np.abs(_signed_areas(verts, tris)))]].mean(axis=0)
-
 
 def remesh(
     vertices,
@@ -398,7 +377,7 @@ def remesh(
     nxt = index + 1
     nxt[starts + sizes - 1] = starts
     segments = np.column_stack([index, nxt])
-    holes = np.array([_hole_seed(uv[s:s + k], name) for s, k in zip(starts[1:], sizes[1:])]).reshape(-1, 2)
+    holes = np.array([hole_seed(uv[s:s + k], name) for s, k in zip(starts[1:], sizes[1:])]).reshape(-1, 2)
     tri_uv, triangles = triangulate(uv, segments, length=length, min_angle=min_angle, snap=snap, name=name,
                                     holes=holes if len(holes) else None)
     out = np.empty((len(tri_uv), 3))

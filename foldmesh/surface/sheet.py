@@ -9,7 +9,7 @@ from scipy.spatial import ConvexHull
 
 from foldmesh.datatypes import PlaneFrame
 from foldmesh.surface.interpolate import HeightField
-from foldmesh.surface.project import subdivide_loop
+from foldmesh.geometry.resample import subdivide_loop
 from foldmesh.surface.triangulate import grid_mesh, triangulate
 
 __all__ = ["Sheet", "box_face_sheets", "BOX_FACE_NAMES"]

@@ -27,9 +27,10 @@ from scipy.spatial import cKDTree
 
 from foldmesh.datatypes import PlaneFrame
 from foldmesh.errors import UnfoldError
-from foldmesh.surface.mapped import closest_points
+from foldmesh.geometry.proximity import closest_points
 from foldmesh.surface.mesh_sheet import MeshSheet
-from foldmesh.surface.project import SurfaceProjection, _hole_seed, subdivide_loop
+from foldmesh.geometry.resample import subdivide_loop
+from foldmesh.surface.project import SurfaceProjection, hole_seed
 from foldmesh.surface.triangulate import triangulate
 
 __all__ = ["MeshMapProjection", "UnfoldedMeshSheet"]
@@ -172,7 +173,7 @@ class UnfoldedMeshSheet(MeshSheet):
         index = np.arange(len(xyz))
         nxt = index + 1
         nxt[starts + sizes - 1] = starts
-        holes = np.array([_hole_seed(uv[s:s + k], self.name) for s, k in zip(starts[1:], sizes[1:])]).reshape(-1, 2)
+        holes = np.array([hole_seed(uv[s:s + k], self.name) for s, k in zip(starts[1:], sizes[1:])]).reshape(-1, 2)
         tri_uv, triangles = triangulate(uv, np.column_stack([index, nxt]), length=length, min_angle=min_angle,
                                         snap=snap, name=self.name, holes=holes if len(holes) else None)
         out = self.lift(tri_uv)

@@ -42,7 +42,7 @@ def map_measures(points, uv, normals, *, tol: float, aligned_fraction: float | N
         Its map (a projection, or an unfolding).
     normals : (n, 3) float
         Unit normals oriented consistently over the surface
-        (:func:`foldmesh.neighbors.orient_normals`).
+        (:func:`foldmesh.geometry.neighbors.orient_normals`).
     tol : float
         Absolute length tolerance of the self-intersection test.
     aligned_fraction : float, optional
@@ -58,7 +58,7 @@ def map_measures(points, uv, normals, *, tol: float, aligned_fraction: float | N
         ``aligned_edge_fraction`` and ``injective`` (bool: no measure over its
         limit).
     """
-    from foldmesh.plc.intersect import self_intersections  # the kernel is shared, the stage is not
+    from foldmesh.geometry.intersect import self_intersections  # the kernel is shared, the stage is not
 
     points, uv, normals = (np.asarray(a, dtype=float) for a in (points, uv, normals))
     if len(points) > max_points:

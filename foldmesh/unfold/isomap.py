@@ -1,7 +1,7 @@
 """Geodesic unfolding of a folded surface: landmark Isomap on the pruned k-NN graph, refined as-rigid-as-possible.
 
 1. The k-NN graph of the cloud without its cross-limb shortcuts
-   (:func:`foldmesh.neighbors.surface_graph`: endpoint normals disagree,
+   (:func:`foldmesh.geometry.neighbors.surface_graph`: endpoint normals disagree,
    chords steep to the normals, edges much longer than the local spacing).
    It must be connected: a surface whose graph falls apart cannot be
    unfolded (:class:`~foldmesh.errors.UnfoldError`).
@@ -34,7 +34,7 @@ from scipy.sparse.csgraph import dijkstra
 from scipy.sparse.linalg import splu
 
 from foldmesh.errors import UnfoldError
-from foldmesh.neighbors import Neighbourhood, SurfaceGraph, neighbourhood, orient_normals, surface_graph
+from foldmesh.geometry.neighbors import Neighbourhood, SurfaceGraph, neighbourhood, orient_normals, surface_graph
 
 __all__ = ["Unfolding", "isomap", "landmark_mds", "LANDMARKS", "GRAPH_NEIGHBOURS"]
 
@@ -114,7 +114,7 @@ def isomap(
     refine : int
         As-rigid-as-possible iterations (0: the landmark-MDS map as is).
     max_normal_angle, max_tilt, max_length : float
-        Pruning of cross-limb edges, see :func:`foldmesh.neighbors.surface_graph`.
+        Pruning of cross-limb edges, see :func:`foldmesh.geometry.neighbors.surface_graph`.
     hood : Neighbourhood, optional
         Of ``points`` with at least ``k`` neighbours, if computed already.
     name : str
@@ -171,7 +171,7 @@ def isomap(
     oriented = orient_normals(hood.normals, graph)
 
     start = time.perf_counter()
-    chosen, geodesic = _landmarks(matrix, min(landmarks, m))
+    chosen, geodesic = choose_landmarks(matrix, min(landmarks, m))
     timings["dijkstra_s"] = time.perf_counter() - start
     start = time.perf_counter()
     uv = landmark_mds(geodesic, chosen)
@@ -210,7 +210,7 @@ def isomap(
     return Unfolding(full, mapped, oriented, graph, sub[chosen], hood.spacing, stats)
 
 
-def _landmarks(matrix, count: int) -> tuple[np.ndarray, np.ndarray]:
+def choose_landmarks(matrix, count: int) -> tuple[np.ndarray, np.ndarray]:
     """Farthest-point sampling in the graph metric; returns landmark indices (l,) and their distances (l, m)."""
     m = matrix.shape[0]
     # The matrix is symmetric: as a directed graph it is the same graph, and

@@ -25,7 +25,7 @@ from scipy.sparse.csgraph import breadth_first_order, connected_components
 from scipy.sparse.linalg import splu
 
 from foldmesh.errors import SurfaceError, UnfoldError
-from foldmesh.unfold.isomap import _landmarks, landmark_mds
+from foldmesh.unfold.isomap import choose_landmarks, landmark_mds
 
 __all__ = ["mesh_unfolding", "orient_faces", "MESH_LANDMARKS", "MESH_ARAP_ITERATIONS"]
 
@@ -151,7 +151,7 @@ def mesh_unfolding(vertices, faces, *, landmarks: int = MESH_LANDMARKS, iteratio
     k = len(used)
     matrix = coo_matrix((np.concatenate([length, length]), (np.concatenate([e[:, 0], e[:, 1]]),
                                                             np.concatenate([e[:, 1], e[:, 0]]))), shape=(k, k)).tocsr()
-    chosen, geodesic = _landmarks(matrix, min(landmarks, k))
+    chosen, geodesic = choose_landmarks(matrix, min(landmarks, k))
     uv = landmark_mds(geodesic, chosen)
     lf = local[faces]
     signed = _signed(uv, lf)

@@ -36,8 +36,8 @@ import numpy as np
 
 from foldmesh.datatypes import PLC
 from foldmesh.errors import MeshingError
-from foldmesh.proximity import closest_on_triangles
-from foldmesh.quality import tet_volumes
+from foldmesh.geometry.proximity import closest_on_triangles
+from foldmesh.geometry.quality import tet_volumes
 from foldmesh.volume import _tetwild_worker
 
 __all__ = ["tetrahedralize_tetwild", "recover_regions"]

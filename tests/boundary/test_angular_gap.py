@@ -9,9 +9,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from foldmesh.boundary import angular_gap_loop, angular_gaps
-from foldmesh.datasets_folds import isoclinal_fold, recumbent_fold, upright_fold
+from foldmesh.datasets.folds import isoclinal_fold, recumbent_fold, upright_fold
 from foldmesh.errors import InputError, SurfaceError
-from foldmesh.plc.network import segment_crossings
+from foldmesh.geometry.segments import segment_crossings
 
 SPACING = 40.0
 
@@ -69,7 +69,7 @@ def test_isoclinal_loops_follow_the_hinge_for_any_sampling(seed, noise, jitter, 
 
     (At three spacings -- a hinge 1.3 spacings tight -- the parametrized case above passes, but some
     samplings give no loop, or one that doubles back inside the hinge; the pipeline then falls back to
-    the alpha shape of the unfolded map, see ``foldmesh.routing``.)
+    the alpha shape of the unfolded map, see ``foldmesh.surface.routing``.)
     """
     fold = isoclinal_fold(separation=separation, limb=600.0, y_range=(0.0, 700.0))
     points, spacing = _cloud(fold, noise=noise, seed=seed, jitter=jitter)

@@ -16,7 +16,7 @@ from foldmesh.io.sides import (
     ogs_face_ids,
     opposite_vertex,
 )
-from foldmesh.quality import tet_volumes
+from foldmesh.geometry.quality import tet_volumes
 
 EVEN_PERMUTATIONS = [np.array(p) for p in itertools.permutations(range(4)) if np.linalg.det(np.eye(4)[list(p)]) > 0]
 

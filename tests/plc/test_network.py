@@ -7,7 +7,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from foldmesh.plc.network import Line, _clip, insert_triple_points, intersection_lines, resample_lines
+from foldmesh.geometry.segments import clip_polyline
+from foldmesh.plc.network import Line, insert_triple_points, intersection_lines, resample_lines
 from foldmesh.surface.triangulate import grid_mesh
 
 
@@ -24,7 +25,7 @@ def _to_uv(axis):
 
 def test_clip_cuts_long_segments_at_the_box():
     line = np.array([[-5.0, 0.5, 0.5], [5.0, 0.5, 0.5]])
-    (piece, closed), = _clip(line, False, [0, 0, 0], [1, 1, 1])
+    (piece, closed), = clip_polyline(line, False, [0, 0, 0], [1, 1, 1])
     assert not closed
     assert piece == pytest.approx(np.array([[0, 0.5, 0.5], [1, 0.5, 0.5]]))
 
@@ -32,7 +33,7 @@ def test_clip_cuts_long_segments_at_the_box():
 def test_clip_splits_a_line_that_leaves_and_reenters():
     x = np.linspace(0, 3, 31)
     line = np.column_stack([x, 0.5 + 0.0 * x, 0.5 + 0.6 * np.sin(np.pi * x)])
-    pieces = _clip(line, False, [0, 0, 0], [3, 1, 1])
+    pieces = clip_polyline(line, False, [0, 0, 0], [3, 1, 1])
     # It leaves through the top twice and through the bottom once: four pieces.
     assert len(pieces) == 4
     for piece, _ in pieces:

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from foldmesh.io import read
-from foldmesh.plc.intersect import chain_segments, intersect_meshes
+from foldmesh.geometry.intersect import chain_segments, intersect_meshes
 from helpers import distance_to_triangles
 
 SCEC = Path(__file__).resolve().parents[2] / "data" / "scec_cfm"

@@ -7,9 +7,9 @@ import pytest
 from helpers import distance_to_triangles
 
 from foldmesh import boundary, surface
-from foldmesh.datasets_folds import isoclinal_fold, recumbent_fold, upright_fold
-from foldmesh.routing import folded_sheet
-from foldmesh.surface.mapped import closest_points
+from foldmesh.datasets.folds import isoclinal_fold, recumbent_fold, upright_fold
+from foldmesh.surface.routing import folded_sheet
+from foldmesh.geometry.proximity import closest_points
 
 SPACING = 40.0
 LENGTH = 80.0

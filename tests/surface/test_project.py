@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 from scipy.spatial import cKDTree
 
 from foldmesh.boundary import loop_area, mesh_loops, points_in_loop
-from foldmesh.datasets_folds import Fold, upright_fold
+from foldmesh.datasets.folds import Fold, upright_fold
 from foldmesh.errors import SurfaceError, UnfoldError
 from foldmesh.surface import MeshSheet, SurfaceProjection, remesh
 from foldmesh.surface.mesh_sheet import OUTLINE_GROWTH

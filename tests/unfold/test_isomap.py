@@ -8,9 +8,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from scipy.linalg import orthogonal_procrustes
 
-from foldmesh.datasets_folds import Fold, isoclinal_fold, recumbent_fold
+from foldmesh.datasets.folds import Fold, isoclinal_fold, recumbent_fold
 from foldmesh.errors import UnfoldError
-from foldmesh.neighbors import neighbourhood, orient_normals, surface_graph
+from foldmesh.geometry.neighbors import neighbourhood, orient_normals, surface_graph
 from foldmesh.unfold import isomap, landmark_mds, map_measures, parameterize
 
 SPACING = 40.0

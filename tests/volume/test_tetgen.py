@@ -8,7 +8,7 @@ import trimesh
 
 from foldmesh.datatypes import PLC
 from foldmesh.errors import MeshingError
-from foldmesh.quality import tet_volumes
+from foldmesh.geometry.quality import tet_volumes
 from foldmesh.volume import assign_materials, locate_points, tetrahedralize
 from foldmesh.model import UnitSpec
 

@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 from foldmesh.datatypes import PLC
 from foldmesh.errors import MeshingError
-from foldmesh.quality import tet_volumes
+from foldmesh.geometry.quality import tet_volumes
 from foldmesh.volume import tetrahedralize_tetwild
 from foldmesh.volume.tetwild import recover_regions
 

@@ -1,4 +1,4 @@
-"""``foldmesh info FILE`` and the data behind it (foldmesh.describe)."""
+"""``foldmesh info FILE`` and the data behind it (foldmesh.report.describe)."""
 
 from __future__ import annotations
 
@@ -9,12 +9,12 @@ import numpy as np
 import pytest
 
 from foldmesh.cli import main
-from foldmesh.describe import describe_file
+from foldmesh.report.describe import describe_file
 from foldmesh.io import read
 from foldmesh.unfold import planarity
 from helpers import l_patch
 
-DATA = Path(__file__).resolve().parent.parent / "data"
+DATA = Path(__file__).resolve().parents[2] / "data"
 
 
 def test_info_on_a_real_tsurf(capsys):

@@ -24,10 +24,10 @@ from scipy.spatial import cKDTree
 
 from foldmesh import boundary, surface, unfold
 from foldmesh.errors import SurfaceError, UnfoldError
-from foldmesh.neighbors import neighbourhood, orient_normals, surface_graph
-from foldmesh.plc.intersect import self_intersections
-from foldmesh.plc.network import segment_crossings
-from foldmesh.surface.project import subdivide_loop
+from foldmesh.geometry.neighbors import neighbourhood, orient_normals, surface_graph
+from foldmesh.geometry.intersect import self_intersections
+from foldmesh.geometry.segments import segment_crossings
+from foldmesh.geometry.resample import subdivide_loop
 from foldmesh.surface.sheet import BOX_FACE_NAMES
 from foldmesh.tol import Tolerance
 

@@ -11,60 +11,12 @@ from __future__ import annotations
 import numpy as np
 
 from foldmesh.errors import InputError
+from foldmesh.geometry.validate import as_chain, as_fixed, as_length
 
-__all__ = ["resample_loop", "resample_polyline"]
-
-
-def _as_points(points, name: str, *, dims: tuple[int, ...] = (2,)) -> np.ndarray:
-    """Validated float copy of an ``(n, d)`` array with ``d`` in ``dims``."""
-    try:
-        array = np.array(points, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InputError(f"{name} must be a numeric array of shape (n, {dims[0]}); cannot convert it: {exc}") from exc
-    if array.ndim != 2 or array.shape[1] not in dims:
-        widths = " or ".join(str(d) for d in dims)
-        raise InputError(f"{name} must have shape (n, {widths}), got {array.shape}; pass one point per row")
-    if not np.all(np.isfinite(array)):
-        bad = int(np.count_nonzero(~np.all(np.isfinite(array), axis=1)))
-        raise InputError(f"{name} has {bad} rows with NaN or infinite coordinates; remove or repair them")
-    return array
+__all__ = ["resample_loop", "resample_polyline", "subdivide_loop", "arc_lengths", "ramps"]
 
 
-def _as_chain(loop, name: str, *, dims: tuple[int, ...] = (2,), minimum: int = 3) -> np.ndarray:
-    array = _as_points(loop, name, dims=dims)
-    if len(array) < minimum:
-        kind = "loop" if minimum == 3 else "polyline"
-        raise InputError(f"{name} must have at least {minimum} vertices to form a {kind}, got {len(array)}")
-    return array
-
-
-def _as_length(value, name: str) -> float:
-    try:
-        length = float(value)
-    except (TypeError, ValueError) as exc:
-        raise InputError(f"{name} must be a positive length, got {value!r}") from exc
-    if not (np.isfinite(length) and length > 0):
-        raise InputError(f"{name} must be a positive finite length, got {value!r}")
-    return length
-
-
-def _as_fixed(fixed, k: int) -> np.ndarray:
-    """Sorted distinct vertex indices in ``0..k-1`` (negative indices count from the end)."""
-    if fixed is None:
-        return np.zeros(0, dtype=np.int64)
-    array = np.asarray(fixed)
-    if array.size == 0:
-        return np.zeros(0, dtype=np.int64)
-    if array.ndim != 1 or not np.issubdtype(array.dtype, np.integer):
-        raise InputError(
-            f"fixed must be a 1D array of integer vertex indices, got dtype {array.dtype} and shape {array.shape}"
-        )
-    if array.min() < -k or array.max() >= k:
-        raise InputError(f"fixed indices must lie in 0..{k - 1}, got values from {array.min()} to {array.max()}")
-    return np.unique(np.mod(array.astype(np.int64), k))
-
-
-def _arc_lengths(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def arc_lengths(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Edge lengths ``(p-1,)`` and cumulative arc length ``(p,)`` of a chain of vertices."""
     edges = np.linalg.norm(np.diff(vertices, axis=0), axis=1)
     return edges, np.concatenate([[0.0], np.cumsum(edges)])
@@ -89,7 +41,7 @@ def _parts(piece_lengths: np.ndarray, length: float, minimum: int) -> np.ndarray
 
 def _piece_positions(starts: np.ndarray, piece_lengths: np.ndarray, parts: np.ndarray) -> np.ndarray:
     """Arc lengths of the output vertices: ``parts[p]`` equal steps from ``starts[p]``."""
-    return np.repeat(starts, parts) + _ramps(parts) * np.repeat(piece_lengths / parts, parts)
+    return np.repeat(starts, parts) + ramps(parts) * np.repeat(piece_lengths / parts, parts)
 
 
 def resample_loop(loop_xyz, length: float, *, fixed=None) -> tuple[np.ndarray, np.ndarray]:
@@ -120,11 +72,11 @@ def resample_loop(loop_xyz, length: float, *, fixed=None) -> tuple[np.ndarray, n
         Output index of each fixed vertex, in loop order, i.e. of
         ``np.unique(fixed)``; their coordinates are copied exactly.
     """
-    vertices = _as_chain(loop_xyz, "loop_xyz", dims=(2, 3))
-    length = _as_length(length, "length")
-    fixed_in = _as_fixed(fixed, len(vertices))
+    vertices = as_chain(loop_xyz, "loop_xyz", dims=(2, 3))
+    length = as_length(length, "length")
+    fixed_in = as_fixed(fixed, len(vertices))
     closed = np.vstack([vertices, vertices[:1]])
-    _, cumulative = _arc_lengths(closed)
+    _, cumulative = arc_lengths(closed)
     total = cumulative[-1]
     if total <= 0:
         raise InputError(f"loop_xyz has zero length (all {len(vertices)} vertices coincide); nothing to resample")
@@ -161,10 +113,10 @@ def resample_polyline(points, length: float, *, fixed=None) -> tuple[np.ndarray,
         Output index of each fixed vertex in order along the polyline, end
         points included, i.e. of ``np.unique([0, *fixed, p - 1])``.
     """
-    vertices = _as_chain(points, "points", dims=(2, 3), minimum=2)
-    length = _as_length(length, "length")
-    fixed_in = np.unique(np.concatenate([[0, len(vertices) - 1], _as_fixed(fixed, len(vertices))]))
-    _, cumulative = _arc_lengths(vertices)
+    vertices = as_chain(points, "points", dims=(2, 3), minimum=2)
+    length = as_length(length, "length")
+    fixed_in = np.unique(np.concatenate([[0, len(vertices) - 1], as_fixed(fixed, len(vertices))]))
+    _, cumulative = arc_lengths(vertices)
     if cumulative[-1] <= 0:
         raise InputError(f"points has zero length (all {len(vertices)} vertices coincide); nothing to resample")
 
@@ -178,6 +130,27 @@ def resample_polyline(points, length: float, *, fixed=None) -> tuple[np.ndarray,
     return resampled, fixed_out.astype(np.int64)
 
 
-def _ramps(lengths: np.ndarray) -> np.ndarray:
+def ramps(lengths: np.ndarray) -> np.ndarray:
     """``0, 1, .., l-1`` for each ``l`` in ``lengths``, concatenated."""
     return np.arange(lengths.sum()) - np.repeat(np.cumsum(lengths) - lengths, lengths)
+
+
+def subdivide_loop(points: np.ndarray, length: float) -> np.ndarray:
+    """Split every edge of a closed (k, d) loop into equal parts no longer than ``length``.
+
+    The loop's own points are kept, in order (the first is not repeated);
+    new points lie on the straight edges, so a loop of a triangulated
+    surface stays exactly on its boundary edges.
+
+    Returns
+    -------
+    (p, d) float
+    """
+    points = np.asarray(points, dtype=float)
+    nxt = np.roll(points, -1, axis=0)
+    counts = np.maximum(np.ceil(np.linalg.norm(nxt - points, axis=1) / length).astype(np.int64), 1)
+    owner = np.repeat(np.arange(len(points)), counts)
+    t = (np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)) / np.repeat(counts, counts)
+    out = points[owner] + t[:, None] * (nxt[owner] - points[owner])
+    out[t == 0] = points[owner[t == 0]]  # exact copies, not a + 0 * (b - a)
+    return out

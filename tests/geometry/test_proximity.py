@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from foldmesh.proximity import closest_on_triangles, closest_points_on_triangles
+from foldmesh.geometry.proximity import closest_on_triangles, closest_points_on_triangles
 
 coords = st.floats(-10, 10, allow_nan=False, allow_infinity=False)
 

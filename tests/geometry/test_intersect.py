@@ -11,8 +11,8 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from foldmesh.errors import InputError
-from foldmesh.plc import intersect
-from foldmesh.plc.intersect import chain_segments, intersect_meshes, self_intersections
+from foldmesh.geometry import intersect
+from foldmesh.geometry.intersect import chain_segments, intersect_meshes, self_intersections
 from helpers import UTM
 
 OFFSET = np.asarray(UTM)

@@ -10,12 +10,12 @@ import pytest
 from helpers import UTM
 
 from foldmesh.datasets import demo_model
-from foldmesh.datasets_folds import isoclinal_fold, recumbent_fold_model, upright_fold
+from foldmesh.datasets.folds import isoclinal_fold, recumbent_fold_model, upright_fold
 from foldmesh.errors import SurfaceError, UnfoldError
 from foldmesh.model import Box
 from foldmesh.pipeline import _check_supported, mesh
-from foldmesh.quality import tet_volumes
-from foldmesh.routing import choose, folded_sheet
+from foldmesh.geometry.quality import tet_volumes
+from foldmesh.surface.routing import choose, folded_sheet
 from foldmesh.tol import Tolerance
 
 LENGTH = 100.0
@@ -135,7 +135,7 @@ def test_a_tight_isoclinal_fold_meshes_or_fails_with_a_clear_unfold_error():
 
 def test_a_fold_ending_just_short_of_a_wall_is_extended_smoothly_to_it():
     """Data stop 150 before the wall: the sheet is continued (at most three lengths) and the extension reported."""
-    from foldmesh.datasets_folds import _clip_profile
+    from foldmesh.datasets.folds import _clip_profile
 
     model, truth = recumbent_fold_model(refine_length=LENGTH)
     box = Box((-300.0, 0.0, -1000.0), (2000.0, 1500.0, 0.0))

@@ -1,11 +1,15 @@
-"""Closest points on a triangle set (as trimesh.proximity): used by TetWild's
-marker recovery and by the reports' boundary distances."""
+"""Closest points on a triangle set (as trimesh.proximity): lifting onto input
+surfaces, TetWild's marker recovery and the reports' boundary distances."""
 
 from __future__ import annotations
 
 import numpy as np
+from scipy.spatial import cKDTree
 
-__all__ = ["closest_on_triangles", "closest_points_on_triangles"]
+__all__ = ["closest_on_triangles", "closest_points_on_triangles", "closest_points", "barycentric_closest"]
+
+#: Triangles examined per query point by :func:`closest_points` (nearest by centroid).
+CANDIDATES = 12
 
 
 def closest_on_triangles(vertices: np.ndarray, triangles: np.ndarray,
@@ -86,3 +90,74 @@ def closest_points_on_triangles(points, a, b, c) -> np.ndarray:
         k = np.argmin(np.linalg.norm(corners - points[bad, None], axis=2), axis=1)
         out[bad] = corners[np.arange(len(k)), k]
     return out
+
+
+def closest_points(points: np.ndarray, vertices: np.ndarray, triangles: np.ndarray,
+                   tree: cKDTree | None = None, candidates: int = CANDIDATES):
+    """Nearest triangle of a mesh to each point, with barycentric coordinates of the closest point on it.
+
+    Parameters
+    ----------
+    points : (n, 3) float
+    vertices : (v, 3) float
+    triangles : (t, 3) int
+    tree : cKDTree, optional
+        Over the triangle centroids.
+    candidates : int
+        Triangles examined per point (nearest by centroid).
+
+    Returns
+    -------
+    triangle : (n,) int64
+    barycentric : (n, 3) float
+        Of the closest point on that triangle; all in [0, 1], summing to 1.
+    distance : (n,) float
+    """
+    points = np.asarray(points, dtype=float).reshape(-1, 3)
+    corners = vertices[triangles]
+    tree = tree or cKDTree(corners.mean(axis=1))
+    k = int(min(candidates, len(triangles)))
+    _, cand = tree.query(points, k=k)
+    cand = cand.reshape(len(points), k)
+    a, b, c = (corners[cand, i] for i in range(3))  # (n, k, 3)
+    p = points[:, None, :]
+    bary, dist = barycentric_closest(p, a, b, c)
+    best = np.argmin(dist, axis=1)
+    rows = np.arange(len(points))
+    return cand[rows, best].astype(np.int64), bary[rows, best], dist[rows, best]
+
+
+
+def barycentric_closest(p, a, b, c):
+    """Barycentric coordinates (..., 3) of the closest point on triangles (a, b, c) to p, and the distance."""
+    ab, ac, ap = b - a, c - a, p - a
+    d00 = np.sum(ab * ab, axis=-1)
+    d01 = np.sum(ab * ac, axis=-1)
+    d11 = np.sum(ac * ac, axis=-1)
+    d20 = np.sum(ap * ab, axis=-1)
+    d21 = np.sum(ap * ac, axis=-1)
+    denom = d00 * d11 - d01 * d01
+    with np.errstate(divide="ignore", invalid="ignore"):
+        v = (d11 * d20 - d01 * d21) / denom
+        w = (d00 * d21 - d01 * d20) / denom
+    u = 1.0 - v - w
+    bary = np.stack([u, v, w], axis=-1)
+    inside = np.all(bary >= 0, axis=-1) & np.isfinite(denom) & (denom > 0)
+    # Outside: the nearest point on the nearest of the three edges.
+    best_d = np.full(np.broadcast_shapes(p.shape[:-1], a.shape[:-1]), np.inf)
+    best_b = np.zeros(best_d.shape + (3,))
+    for i, (s, e) in enumerate(((a, b), (b, c), (c, a))):
+        d = e - s
+        dd = np.sum(d * d, axis=-1)
+        t = np.clip(np.sum((p - s) * d, axis=-1) / np.where(dd > 0, dd, 1.0), 0.0, 1.0)
+        dist = np.linalg.norm(s + t[..., None] * d - p, axis=-1)
+        better = dist < best_d
+        edge_b = np.zeros(best_b.shape)
+        edge_b[..., i] = 1.0 - t
+        edge_b[..., (i + 1) % 3] = t
+        best_d = np.where(better, dist, best_d)
+        best_b = np.where(better[..., None], edge_b, best_b)
+    foot = bary[..., :1] * a + bary[..., 1:2] * b + bary[..., 2:] * c
+    plane_d = np.linalg.norm(foot - p, axis=-1)
+    bary = np.where(inside[..., None], bary, best_b)
+    return bary, np.where(inside, plane_d, best_d)

@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from foldmesh.quality import dihedral_angles, quality_summary, radius_edge_ratio, tet_volumes
+from foldmesh.geometry.quality import dihedral_angles, quality_summary, radius_edge_ratio, tet_volumes
 
 REGULAR = np.array([[1, 1, 1], [1, -1, -1], [-1, 1, -1], [-1, -1, 1]], dtype=float)
 

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from foldmesh.datasets_folds import recumbent_fold_model
+from foldmesh.datasets.folds import recumbent_fold_model
 from foldmesh.datatypes import PointCloud
 from foldmesh.model import Box, MeshOptions, Model, SurfaceSpec, UnitSpec
 

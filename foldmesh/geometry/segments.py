@@ -1,0 +1,107 @@
+"""Segments and polylines: 2D segment crossings and clipping of polylines to a box."""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+__all__ = ["segment_crossings", "clip_polyline", "polyline_segments"]
+
+
+def clip_polyline(points: np.ndarray, closed: bool, lower, upper):
+    """Pieces of a polyline inside a box (Liang-Barsky clipping of every segment)."""
+    seg = polyline_segments(points, closed)
+    p, d = seg[:, 0], seg[:, 1] - seg[:, 0]
+    lower, upper = np.asarray(lower, float), np.asarray(upper, float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t_lo = (lower - p) / d
+        t_hi = (upper - p) / d
+    t_enter = np.where(d == 0, np.where(p >= lower, -np.inf, np.inf), np.minimum(t_lo, t_hi))
+    t_exit = np.where(d == 0, np.where(p <= upper, np.inf, -np.inf), np.maximum(t_lo, t_hi))
+    a = np.clip(t_enter.max(axis=1), 0.0, 1.0)
+    b = np.clip(t_exit.min(axis=1), 0.0, 1.0)
+    valid = b > a
+    if valid.all() and np.all(a == 0) and np.all(b == 1):
+        return [(points, closed)]
+    if not valid.any():
+        return []
+    # A piece continues from one segment to the next when both are kept whole at the joint.
+    joins = valid[:-1] & valid[1:] & (b[:-1] == 1.0) & (a[1:] == 0.0)
+    idx = np.flatnonzero(valid)
+    starts = [i for i in idx if i == 0 or not joins[i - 1]]
+    pieces = []
+    for i in starts:
+        j = i
+        while j + 1 < len(seg) and joins[j]:
+            j += 1
+        body = [p[i] + a[i] * d[i]] + [seg[k, 1] for k in range(i, j)] + [p[j] + b[j] * d[j]]
+        pieces.append(np.array(body))
+    if closed and len(pieces) > 1 and valid[0] and valid[-1] and a[0] == 0.0 and b[-1] == 1.0:
+        # The first and last pieces meet at the closing node.
+        pieces[0] = np.vstack([pieces.pop()[:-1], pieces[0]])
+    return [(piece, False) for piece in pieces]
+
+
+
+@numba.njit(cache=True)
+def _crossings(a, b, eps):
+    # a: (n, 2, 2) segments, b: (m, 2, 2) segments. Returns rows (i, j, s, t) of proper or end crossings.
+    out = []
+    for i in range(a.shape[0]):
+        ax0 = min(a[i, 0, 0], a[i, 1, 0])
+        ax1 = max(a[i, 0, 0], a[i, 1, 0])
+        ay0 = min(a[i, 0, 1], a[i, 1, 1])
+        ay1 = max(a[i, 0, 1], a[i, 1, 1])
+        rx = a[i, 1, 0] - a[i, 0, 0]
+        ry = a[i, 1, 1] - a[i, 0, 1]
+        for j in range(b.shape[0]):
+            if max(b[j, 0, 0], b[j, 1, 0]) < ax0 - eps or min(b[j, 0, 0], b[j, 1, 0]) > ax1 + eps:
+                continue
+            if max(b[j, 0, 1], b[j, 1, 1]) < ay0 - eps or min(b[j, 0, 1], b[j, 1, 1]) > ay1 + eps:
+                continue
+            sx = b[j, 1, 0] - b[j, 0, 0]
+            sy = b[j, 1, 1] - b[j, 0, 1]
+            den = rx * sy - ry * sx
+            if den == 0.0:
+                continue
+            qx = b[j, 0, 0] - a[i, 0, 0]
+            qy = b[j, 0, 1] - a[i, 0, 1]
+            s = (qx * sy - qy * sx) / den
+            t = (qx * ry - qy * rx) / den
+            la = np.sqrt(rx * rx + ry * ry)
+            lb = np.sqrt(sx * sx + sy * sy)
+            if -eps / la <= s <= 1 + eps / la and -eps / lb <= t <= 1 + eps / lb:
+                out.append((float(i), float(j), min(max(s, 0.0), 1.0), min(max(t, 0.0), 1.0)))
+    res = np.empty((len(out), 4))
+    for k in range(len(out)):
+        res[k, 0], res[k, 1], res[k, 2], res[k, 3] = out[k]
+    return res
+
+
+
+def segment_crossings(a: np.ndarray, b: np.ndarray, *, eps: float) -> np.ndarray:
+    """Crossings of two sets of 2D segments.
+
+    Parameters
+    ----------
+    a : (n, 2, 2) float
+    b : (m, 2, 2) float
+    eps : float
+        Segments that pass within about ``eps`` of each other's end count as
+        crossing there.
+
+    Returns
+    -------
+    (k, 4) float
+        Rows ``(i, j, s, t)``: segment ``a[i]`` at parameter ``s`` meets
+        ``b[j]`` at parameter ``t``.
+    """
+    if len(a) == 0 or len(b) == 0:
+        return np.zeros((0, 4))
+    return _crossings(np.ascontiguousarray(a, float), np.ascontiguousarray(b, float), float(eps))
+
+
+
+def polyline_segments(points: np.ndarray, closed: bool) -> np.ndarray:
+    nxt = np.roll(points, -1, axis=0) if closed else points[1:]
+    return np.stack([points[: len(nxt)], nxt], axis=1)
