@@ -1,4 +1,4 @@
-"""Height fields ``w(u, v)`` fitted to scattered data: thin-plate spline or IDW."""
+"""Fields over a parameter plane fitted to scattered data (thin-plate spline or IDW): heights ``w(u, v)`` or points."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ from scipy.spatial import cKDTree
 
 from foldmesh.errors import SurfaceError
 
-__all__ = ["HeightField", "fit_height", "merge_duplicates"]
+__all__ = ["HeightField", "fit_field", "fit_height", "merge_duplicates"]
 
 #: Up to this many points a thin-plate spline is solved globally; above, each
 #: evaluation uses its nearest ``LOCAL_NEIGHBORS`` data points.
@@ -60,9 +60,26 @@ def merge_duplicates(uv: np.ndarray, w: np.ndarray, *, radius: float) -> tuple[n
     return uv_m, w_m, {"merged": int(n - len(counts)), "max_spread": float(np.max(w_max - w_min))}
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class HeightField:
-    """A fitted height field over a parameter plane; call it with (m, 2) points."""
+    """A field fitted to scattered data over a parameter plane; call it with (m, 2) points.
+
+    The values are heights ``w(u, v)`` (a :class:`~foldmesh.surface.Sheet`,
+    shape (m,)) or points ``(x, y, z)(u, v)`` (a mapped sheet, shape (m, 3)):
+    one fit, made by :func:`fit_field`.
+
+    Parameters
+    ----------
+    method : {"tps", "idw"}
+    center : (2,) float
+        Centre of the data in the parameter plane.
+    scale : float
+        Size of the data: coordinates and values are fitted divided by it.
+    spacing : float
+        Median nearest-neighbour distance of the data (model units).
+    offset : (d,) float or None
+        Mean of vector values, removed before the fit; None for heights.
+    """
 
     method: str
     center: np.ndarray
@@ -71,29 +88,37 @@ class HeightField:
     _local: object
     _global: object
     _tree: cKDTree
+    offset: np.ndarray | None = None
 
     def __call__(self, uv: np.ndarray) -> np.ndarray:
-        """Heights at (m, 2) parameter points, shape (m,)."""
-        q = (np.asarray(uv, dtype=float) - self.center) / self.scale
+        """Values (m,) or (m, d) at (m, 2) parameter points."""
+        q = (np.asarray(uv, dtype=float).reshape(-1, 2) - self.center) / self.scale
         if self._local is None:
-            return self._global(q) * self.scale
-        out = self._local(q)
-        if self._global is not None:
-            # Far from the data, blend into a global spline on a thinned cloud so
-            # that the extension is smooth instead of following whichever local
-            # neighbour set happens to be nearest.
-            d, _ = self._tree.query(q)
-            s = self.spacing / self.scale
-            t = np.clip((d - 2 * s) / (6 * s), 0.0, 1.0)
-            beta = t * t * (3 - 2 * t)
-            far = beta > 0
-            if np.any(far):
-                out[far] = (1 - beta[far]) * out[far] + beta[far] * self._global(q[far])
-        return out * self.scale
+            out = self._global(q)
+        else:
+            out = self._local(q)
+            if self._global is not None:
+                out = self._blend_far_field(q, out)
+        out = out * self.scale
+        return out if self.offset is None else out + self.offset
+
+    def _blend_far_field(self, q: np.ndarray, out: np.ndarray) -> np.ndarray:
+        # Far from the data, blend into a global spline on a thinned cloud so
+        # that the extension is smooth instead of following whichever local
+        # neighbour set happens to be nearest.
+        d, _ = self._tree.query(q)
+        s = self.spacing / self.scale
+        t = np.clip((d - 2 * s) / (6 * s), 0.0, 1.0)
+        beta = t * t * (3 - 2 * t)
+        far = beta > 0
+        if np.any(far):
+            b = beta[far].reshape((-1,) + (1,) * (out.ndim - 1))
+            out[far] = (1 - b) * out[far] + b * self._global(q[far])
+        return out
 
     def distance_to_data(self, uv: np.ndarray) -> np.ndarray:
         """Distance in the plane from each (m, 2) point to the nearest data point, shape (m,)."""
-        d, _ = self._tree.query((np.asarray(uv, dtype=float) - self.center) / self.scale)
+        d, _ = self._tree.query((np.asarray(uv, dtype=float).reshape(-1, 2) - self.center) / self.scale)
         return d * self.scale
 
 
@@ -115,59 +140,97 @@ def fit_height(
     w : (n,) float
         Heights above the parameter plane.
     method : {"tps", "idw"}
-        Thin-plate spline (global up to ``GLOBAL_LIMIT`` points, neighbour
-        limited above, with a smooth global far field) or inverse distance
-        weighting of the nearest ``IDW_NEIGHBORS`` points.
+        See :func:`fit_field`.
     smoothing : float
         Thin-plate spline smoothing in coordinates scaled to the unit size of
         the data; 0 interpolates exactly.
     name : str
         Surface name for messages.
     """
-    if method not in ("tps", "idw"):
-        raise SurfaceError(f"surface {name!r}: interpolation {method!r} is not one of ['tps', 'idw']")
+    _check_method(method, name)
     uv = np.asarray(uv, dtype=float)
-    w = np.asarray(w, dtype=float)
     if len(uv) < 3:
         raise SurfaceError(f"surface {name!r}: {len(uv)} distinct points after merging duplicates; "
                            "at least 3 non-collinear points are needed")
-    center = uv.mean(axis=0)
-    scale = float(np.ptp(uv, axis=0).max()) or 1.0
-    q = (uv - center) / scale
+    q = (uv - uv.mean(axis=0)) / (float(np.ptp(uv, axis=0).max()) or 1.0)
     if np.linalg.matrix_rank(np.column_stack([q, np.ones(len(q))]), tol=1e-9) < 3:
         raise SurfaceError(f"surface {name!r}: its {len(uv)} points are collinear in the parameter plane; "
                            "a surface needs points spread in two directions")
+    return fit_field(uv, np.asarray(w, dtype=float), method=method, smoothing=smoothing, name=name)
+
+
+def fit_field(
+    uv: np.ndarray,
+    values: np.ndarray,
+    *,
+    method: Literal["tps", "idw"] = "tps",
+    smoothing: float = 0.0,
+    centre_values: bool = False,
+    name: str = "surface",
+) -> HeightField:
+    """Fit heights (n,) or vector values (n, d) over distinct parameter points.
+
+    Parameters
+    ----------
+    uv : (n, 2) float
+        Parameter coordinates of the data, distinct, at least 3.
+    values : (n,) or (n, d) float
+        The values at them.
+    method : {"tps", "idw"}
+        Thin-plate spline (global up to ``GLOBAL_LIMIT`` points, neighbour
+        limited above, with a smooth global far field) or inverse distance
+        weighting of the nearest ``IDW_NEIGHBORS`` points.
+    smoothing : float
+        Thin-plate spline smoothing in coordinates scaled to the unit size of
+        the data; 0 interpolates exactly.
+    centre_values : bool
+        Remove the mean of the values before the fit (for coordinates, whose
+        magnitude can be far larger than their range).
+    name : str
+        Surface name for messages.
+    """
+    _check_method(method, name)
+    uv = np.asarray(uv, dtype=float)
+    values = np.asarray(values, dtype=float)
+    center = uv.mean(axis=0)
+    scale = float(np.ptp(uv, axis=0).max()) or 1.0
+    offset = values.mean(axis=0) if centre_values else None
+    q = (uv - center) / scale
+    vn = (values if offset is None else values - offset) / scale
     tree = cKDTree(q)
     spacing = float(np.median(tree.query(q, k=2)[0][:, 1])) * scale
-    wn = w / scale
     if method == "idw":
-        local = _idw(q, wn, tree)
-        glob = None
+        local, glob = _idw(q, vn, tree), None
     elif len(q) <= GLOBAL_LIMIT:
-        local = None
-        glob = RBFInterpolator(q, wn, kernel="thin_plate_spline", smoothing=smoothing)
+        local, glob = None, RBFInterpolator(q, vn, kernel="thin_plate_spline", smoothing=smoothing)
     else:
-        local = RBFInterpolator(q, wn, kernel="thin_plate_spline", smoothing=smoothing, neighbors=LOCAL_NEIGHBORS)
-        qt, wt = _thin(q, wn, GLOBAL_LIMIT // 2)
-        glob = RBFInterpolator(qt, wt, kernel="thin_plate_spline", smoothing=max(smoothing, 1e-6))
-    return HeightField(method, center, scale, spacing, local, glob, tree)
+        local = RBFInterpolator(q, vn, kernel="thin_plate_spline", smoothing=smoothing, neighbors=LOCAL_NEIGHBORS)
+        qt, vt = _thin(q, vn, GLOBAL_LIMIT // 2)
+        glob = RBFInterpolator(qt, vt, kernel="thin_plate_spline", smoothing=max(smoothing, 1e-6))
+    return HeightField(method, center, scale, spacing, local, glob, tree, offset)
 
 
-def _idw(q: np.ndarray, wn: np.ndarray, tree: cKDTree):
+def _check_method(method: str, name: str) -> None:
+    if method not in ("tps", "idw"):
+        raise SurfaceError(f"surface {name!r}: interpolation {method!r} is not one of ['tps', 'idw']")
+
+
+def _idw(q: np.ndarray, vn: np.ndarray, tree: cKDTree):
     k = min(IDW_NEIGHBORS, len(q))
+    columns = vn.reshape(len(vn), -1)
 
     def evaluate(x: np.ndarray) -> np.ndarray:
         d, i = tree.query(x, k=k)
-        exact = d[:, 0] <= 1e-12
         weight = 1.0 / np.maximum(d, 1e-12) ** 2
-        out = np.sum(weight * wn[i], axis=1) / np.sum(weight, axis=1)
-        out[exact] = wn[i[exact, 0]]
-        return out
+        out = np.sum(weight[:, :, None] * columns[i], axis=1) / np.sum(weight, axis=1)[:, None]
+        exact = d[:, 0] <= 1e-12
+        out[exact] = columns[i[exact, 0]]
+        return out.reshape((len(x),) + vn.shape[1:])
 
     return evaluate
 
 
-def _thin(q: np.ndarray, wn: np.ndarray, target: int) -> tuple[np.ndarray, np.ndarray]:
+def _thin(q: np.ndarray, vn: np.ndarray, target: int) -> tuple[np.ndarray, np.ndarray]:
     """Average the data in square bins so that about ``target`` points remain."""
     lo, hi = q.min(axis=0), q.max(axis=0)
     area = float(np.prod(np.maximum(hi - lo, 1e-12)))
@@ -176,5 +239,7 @@ def _thin(q: np.ndarray, wn: np.ndarray, target: int) -> tuple[np.ndarray, np.nd
     _, labels = np.unique(keys, axis=0, return_inverse=True)
     labels = labels.ravel()
     counts = np.bincount(labels)
+    columns = vn.reshape(len(vn), -1)
     qt = np.column_stack([np.bincount(labels, q[:, k]) for k in range(2)]) / counts[:, None]
-    return qt, np.bincount(labels, wn) / counts
+    vt = np.column_stack([np.bincount(labels, columns[:, k]) for k in range(columns.shape[1])]) / counts[:, None]
+    return qt, vt.reshape((len(vt),) + vn.shape[1:])

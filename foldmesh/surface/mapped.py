@@ -21,56 +21,18 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.interpolate import RBFInterpolator
 from scipy.spatial import cKDTree
 
 from foldmesh.errors import SurfaceError
 from foldmesh.geometry.proximity import closest_points
 from foldmesh.geometry.resample import subdivide_loop
+from foldmesh.surface.interpolate import HeightField, fit_field
 from foldmesh.surface.triangulate import grid_mesh
 
 __all__ = ["MappedSheet", "SurfaceMap", "fit_map"]
 
-#: Up to this many points the spline is solved globally; above, each evaluation uses the nearest
-#: ``LOCAL_NEIGHBORS``, blended far from the data into a global spline on a thinned cloud.
-GLOBAL_LIMIT = 2000
-LOCAL_NEIGHBORS = 32
-IDW_NEIGHBORS = 8
-
-
-@dataclass(frozen=True, eq=False)
-class SurfaceMap:
-    """A fitted map ``(u, v) -> (x, y, z)`` through the data (thin-plate splines or IDW); call it with (m, 2) points."""
-
-    method: str
-    center: np.ndarray
-    scale: float
-    offset: np.ndarray
-    spacing: float
-    _local: object
-    _global: object
-    _tree: cKDTree
-
-    def __call__(self, uv: np.ndarray) -> np.ndarray:
-        """Points (m, 3) at parameter points (m, 2)."""
-        q = (np.asarray(uv, dtype=float).reshape(-1, 2) - self.center) / self.scale
-        if self._local is None:
-            return self._global(q) * self.scale + self.offset
-        out = self._local(q)
-        if self._global is not None:
-            d, _ = self._tree.query(q)
-            s = self.spacing / self.scale
-            t = np.clip((d - 2 * s) / (6 * s), 0.0, 1.0)
-            beta = (t * t * (3 - 2 * t))[:, None]
-            far = beta[:, 0] > 0
-            if np.any(far):
-                out[far] = (1 - beta[far]) * out[far] + beta[far] * self._global(q[far])
-        return out * self.scale + self.offset
-
-    def distance_to_data(self, uv: np.ndarray) -> np.ndarray:
-        """Distance in the parameter plane from each (m, 2) point to the nearest data point, shape (m,)."""
-        d, _ = self._tree.query((np.asarray(uv, dtype=float).reshape(-1, 2) - self.center) / self.scale)
-        return d * self.scale
+#: The lift of a mapped sheet is the same fit as a height field, with (x, y, z) as its values.
+SurfaceMap = HeightField
 
 
 def fit_map(uv: np.ndarray, xyz: np.ndarray, *, method: str = "tps", smoothing: float = 0.0,
@@ -84,9 +46,7 @@ def fit_map(uv: np.ndarray, xyz: np.ndarray, *, method: str = "tps", smoothing: 
     xyz : (n, 3) float
         Their model coordinates.
     method : {"tps", "idw"}
-        Thin-plate splines (global up to ``GLOBAL_LIMIT`` points, neighbour
-        limited above, with a smooth global far field), or inverse distance
-        weighting of the ``IDW_NEIGHBORS`` nearest data points.
+        See :func:`~foldmesh.surface.interpolate.fit_field`.
     smoothing : float
         Spline smoothing in coordinates scaled to the unit size of the data.
     name : str
@@ -94,55 +54,11 @@ def fit_map(uv: np.ndarray, xyz: np.ndarray, *, method: str = "tps", smoothing: 
     Returns
     -------
     SurfaceMap
+        Called with (m, 2) parameter points, it returns (m, 3) points.
     """
-    if method not in ("tps", "idw"):
-        raise SurfaceError(f"surface {name!r}: interpolation {method!r} is not one of ['tps', 'idw']")
-    uv = np.asarray(uv, dtype=float)
-    xyz = np.asarray(xyz, dtype=float)
     if len(uv) < 3:
         raise SurfaceError(f"surface {name!r}: {len(uv)} mapped points; at least 3 are needed")
-    center = uv.mean(axis=0)
-    scale = float(np.ptp(uv, axis=0).max()) or 1.0
-    offset = xyz.mean(axis=0)
-    q = (uv - center) / scale
-    values = (xyz - offset) / scale
-    tree = cKDTree(q)
-    spacing = float(np.median(tree.query(q, k=2)[0][:, 1])) * scale
-    if method == "idw":
-        return SurfaceMap("idw", center, scale, offset, spacing, _idw(q, values, tree), None, tree)
-    if len(q) <= GLOBAL_LIMIT:
-        local, glob = None, RBFInterpolator(q, values, kernel="thin_plate_spline", smoothing=smoothing)
-    else:
-        local = RBFInterpolator(q, values, kernel="thin_plate_spline", smoothing=smoothing, neighbors=LOCAL_NEIGHBORS)
-        qt, vt = _thin(q, values, GLOBAL_LIMIT // 2)
-        glob = RBFInterpolator(qt, vt, kernel="thin_plate_spline", smoothing=max(smoothing, 1e-6))
-    return SurfaceMap("tps", center, scale, offset, spacing, local, glob, tree)
-
-
-def _idw(q: np.ndarray, values: np.ndarray, tree: cKDTree):
-    k = min(IDW_NEIGHBORS, len(q))
-
-    def evaluate(x: np.ndarray) -> np.ndarray:
-        d, i = tree.query(x, k=k)
-        weight = 1.0 / np.maximum(d, 1e-12) ** 2
-        out = np.einsum("mk,mkd->md", weight, values[i]) / weight.sum(axis=1)[:, None]
-        exact = d[:, 0] <= 1e-12
-        out[exact] = values[i[exact, 0]]
-        return out
-
-    return evaluate
-
-
-def _thin(q: np.ndarray, values: np.ndarray, target: int) -> tuple[np.ndarray, np.ndarray]:
-    """Average the data in square bins so that about ``target`` points remain."""
-    lo, hi = q.min(axis=0), q.max(axis=0)
-    cell = np.sqrt(float(np.prod(np.maximum(hi - lo, 1e-12))) / target)
-    _, labels = np.unique(np.floor((q - lo) / cell).astype(np.int64), axis=0, return_inverse=True)
-    labels = labels.ravel()
-    counts = np.bincount(labels)
-    qt = np.column_stack([np.bincount(labels, q[:, k]) for k in range(2)]) / counts[:, None]
-    vt = np.column_stack([np.bincount(labels, values[:, k]) for k in range(values.shape[1])]) / counts[:, None]
-    return qt, vt
+    return fit_field(uv, xyz, method=method, smoothing=smoothing, centre_values=True, name=name)
 
 
 def _inside_loop(q: np.ndarray, loop: np.ndarray) -> np.ndarray:
