@@ -1,8 +1,13 @@
-"""Tolerances relative to the size of the model.
+"""Tolerances relative to the size of the model, and every other relative factor used as a tolerance.
 
 All geometric comparisons in foldmesh go through a :class:`Tolerance` built
 from the model's bounding box, so that a model at UTM coordinates
-(x ~ 5e5, y ~ 7e6) behaves exactly like the same model in a unit box.
+(x ~ 5e5, y ~ 7e6) behaves exactly like the same model in a unit box.  Its
+fields are relative: to the model's diagonal (``merge`` ... ``envelope``), or
+to the quantity the field's description names (a surface's refine length, the
+domain's volume, the point spacing).  The module constants below are the few
+tolerances used where no model :class:`Tolerance` is at hand; each is relative
+to the size named in its comment.
 """
 
 from __future__ import annotations
@@ -11,7 +16,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Tolerance"]
+from foldmesh.errors import InputError
+
+__all__ = ["Tolerance", "EDGE_ON_AREA", "VERTEX_SLACK"]
+
+#: Relative area (to the squared extent of a triangulated surface in its parameter plane) below which an input
+#: triangle is seen edge-on there, so the projection is not one-to-one.  A conditioning threshold of the
+#: barycentric solve, not a degeneracy test of the triangle itself (that is :attr:`Tolerance.area`, relative to the
+#: model): below it a point's barycentric coordinates keep fewer than 4 significant digits (1e-16 / 1e-12).
+EDGE_ON_AREA = 1e-12
+#: Relative distance (to the largest side of a PLC's bounding box) that TetGen may move an input vertex beyond
+#: twice the snapping shift: the round-off of centring and restoring local coordinates.  More means TetGen merged
+#: or moved the vertex (near-duplicate vertices).
+VERTEX_SLACK = 1e-9
 
 
 @dataclass(frozen=True)
@@ -23,22 +40,59 @@ class Tolerance:
     scale : float
         Length of the bounding-box diagonal of the model, in model units.
     merge : float
-        Relative distance below which two vertices are the same vertex.
+        Relative distance below which two vertices are the same vertex: far
+        above the round-off of coordinates (~1e-16 relative), far below any
+        refine length, so welding never joins two real vertices.
     intersect : float
-        Relative distance used by the intersection kernel to decide touching.
+        Relative distance used by the intersection kernel to decide touching:
+        below :attr:`merge`, so a touch decided by the kernel welds.
     snap : float
         Relative distance within which polyline end points and triple points
-        are merged.
+        are merged: line ends computed on different surfaces differ by the
+        surfaces' interpolation error, which is much larger than round-off.
     area : float
-        Relative area (to ``scale**2``) below which a triangle is degenerate.
+        Relative area (to ``scale**2``) below which a PLC triangle is
+        degenerate: a triangle that small spans about one cell of the snapping
+        :attr:`grid` (area ~ ``grid**2``), i.e. it is round-off, not geometry.
     grid : float
         Relative spacing of the grid that local coordinates are snapped to
-        before Triangle and TetGen see them (see :meth:`snap`).
+        before Triangle and TetGen see them (see :meth:`quantize`): coarse
+        enough that a translated model rounds to the same grid, fine enough
+        that no geometry moves visibly (a ten-millionth of the model).
+    data_grid : float
+        Relative spacing of the grid that point clouds and wells are snapped to
+        when they are read: data are measured far coarser than this, and the
+        coarser grid makes a model at UTM coordinates read bit-identically.
     envelope : float
         Relative distance that TetWild's surface may stray from the PLC
         (fTetWild's ``epsilon``, whose default is the same 1e-3); a TetWild
         face whose vertices and centroid are this close to a PLC facet lies on
         it and takes its marker (see :mod:`foldmesh.volume.tetwild`).
+    fill_volume : float
+        Relative volume (to the domain box's volume) by which TetGen's
+        tetrahedra may miss filling the box: TetGen keeps the walls exactly, so
+        the sum differs from the box by round-off (~1e-12), while a hole or an
+        overlap of one tetrahedron at any practical refine length is larger.
+    line_reach : float
+        How far, in refine lengths of the coarsest surface, intersection lines
+        are kept past the walls: the walls then cut every line, and a line that
+        ends just inside a wall is not lost to round-off.
+    outline_reach : float
+        How far, in the same lengths, each surface's triangulated region reaches
+        past the walls: beyond :attr:`line_reach`, so every kept line lies
+        inside the region Triangle meshes.
+    working_reach : float
+        How far, in the same lengths, the working meshes that lines are cut from
+        reach past the walls: beyond :attr:`outline_reach`, so no line stops at
+        the edge of a working mesh inside the outline.
+    wall_clearance : float
+        How far, in the surface's own refine lengths, a folded surface's working
+        mesh must reach past every wall before it counts as reaching the walls
+        (room for the lines kept :attr:`line_reach` past them).
+    duplicate_radius : float
+        Relative distance (to the point spacing of a cloud) under which data
+        points are duplicates of each other and merged before fitting: scans and
+        merged data sets repeat points with slightly different heights.
     """
 
     scale: float
@@ -49,17 +103,28 @@ class Tolerance:
     grid: float = 1e-7
     data_grid: float = 1e-6
     envelope: float = 1e-3
+    fill_volume: float = 1e-6
+    line_reach: float = 0.5
+    outline_reach: float = 2.0
+    working_reach: float = 3.0
+    wall_clearance: float = 0.25
+    duplicate_radius: float = 0.05
 
     def __post_init__(self) -> None:
         if not np.isfinite(self.scale) or self.scale <= 0:
-            raise ValueError(f"Tolerance scale must be a positive finite length, got {self.scale!r}")
+            raise InputError(f"Tolerance scale must be a positive finite length (the model's bounding-box diagonal), "
+                             f"got {self.scale!r}: check that the model's points or domain box are finite and not "
+                             "all the same point")
 
     @classmethod
     def from_points(cls, points: np.ndarray, **kwargs) -> "Tolerance":
         """Tolerances for points of shape ``(n, 3)``: scale is their bbox diagonal."""
         points = np.asarray(points, dtype=float)
+        if points.ndim != 2 or len(points) == 0:
+            raise InputError(f"Tolerance.from_points needs points of shape (n, 3) with n >= 1, got {points.shape}")
         diag = float(np.linalg.norm(points.max(axis=0) - points.min(axis=0)))
-        return cls(scale=diag if diag > 0 else 1.0, **kwargs)
+        # All points equal: any positive scale works; a NaN diagonal is refused by __post_init__.
+        return cls(scale=1.0 if diag == 0 else diag, **kwargs)
 
     @property
     def merge_distance(self) -> float:

@@ -27,6 +27,7 @@ from foldmesh.datatypes import PlaneFrame
 from foldmesh.errors import SurfaceError, UnfoldError
 from foldmesh.geometry.resample import subdivide_loop
 from foldmesh.surface.triangulate import triangulate
+from foldmesh.tol import EDGE_ON_AREA
 
 __all__ = ["SurfaceProjection", "remesh", "hole_seed"]
 
@@ -250,7 +251,7 @@ class SurfaceProjection:
         uv, faces = self.uv, self.faces
         area = np.abs(_signed_areas(uv, faces))
         scale = float(np.ptp(uv, axis=0).max()) or 1.0
-        flat = area <= 1e-12 * scale**2
+        flat = area <= EDGE_ON_AREA * scale**2
         directed = faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2)
         opposite = faces[:, [2, 0, 1]].reshape(-1)
         key = np.sort(directed, axis=1)

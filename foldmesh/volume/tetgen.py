@@ -13,6 +13,7 @@ import numpy as np
 
 from foldmesh.datatypes import PLC
 from foldmesh.errors import MeshingError
+from foldmesh.tol import VERTEX_SLACK
 from foldmesh.volume import _tetgen_worker
 
 __all__ = ["tetrahedralize", "tetgen_switches"]
@@ -84,7 +85,7 @@ def tetrahedralize(
     # coordinates (TetGen saw them snapped), so surfaces and wells stay exact.
     n = len(plc.vertices)
     moved = np.abs(points[:n] - plc.vertices).max(initial=0.0) if len(points) >= n else np.inf
-    bound = 2 * np.abs(sent - local).max(initial=0.0) + 1e-9 * np.ptp(plc.vertices, axis=0).max()
+    bound = 2 * np.abs(sent - local).max(initial=0.0) + VERTEX_SLACK * np.ptp(plc.vertices, axis=0).max()
     if moved > bound:
         raise MeshingError(f"TetGen did not keep the {n} input vertices in place (moved by {moved:.3g}); "
                            "the PLC has duplicate or near-duplicate vertices")
