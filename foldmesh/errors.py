@@ -11,6 +11,7 @@ from __future__ import annotations
 __all__ = [
     "FoldmeshError",
     "InputError",
+    "MissingFileError",
     "ModelError",
     "SurfaceError",
     "UnfoldError",
@@ -26,6 +27,14 @@ class FoldmeshError(Exception):
 
 class InputError(FoldmeshError, ValueError):
     """A data file or an array given to foldmesh is unusable."""
+
+
+class MissingFileError(InputError, FileNotFoundError):
+    """A data file named by the model (or passed to a reader) does not exist.
+
+    It is an :class:`InputError` (hence a ``ValueError``) and also a
+    ``FileNotFoundError``, so either ``except`` clause catches it.
+    """
 
 
 class ModelError(InputError):

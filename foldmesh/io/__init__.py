@@ -22,9 +22,9 @@ import logging
 
 from foldmesh.datatypes import PointCloud, Polyline, TriSurface
 from foldmesh.io import gocad, obj, ply, vtk, xyz  # noqa: F401  (each registers its extensions)
-from foldmesh.io._registry import MissingFileError, polyline_reader, surface_extensions, surface_reader
+from foldmesh.io._registry import polyline_reader, surface_extensions, surface_reader
 
-__all__ = ["read", "read_points", "read_polyline", "SUPPORTED_EXTENSIONS", "MissingFileError"]
+__all__ = ["read", "read_points", "read_polyline", "SUPPORTED_EXTENSIONS"]
 
 logger = logging.getLogger(__name__)
 
@@ -51,7 +51,7 @@ def read(path, *, name: str | None = None) -> PointCloud | TriSurface:
 
     Raises
     ------
-    MissingFileError
+    ~foldmesh.errors.MissingFileError
         The file does not exist (also a ``FileNotFoundError``).
     InputError
         Unknown extension, or a file that cannot be used; the message names

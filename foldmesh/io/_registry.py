@@ -18,10 +18,9 @@ from pathlib import Path
 import numpy as np
 
 from foldmesh.datatypes import PointCloud, Polyline, TriSurface
-from foldmesh.errors import InputError
+from foldmesh.errors import InputError, MissingFileError
 
 __all__ = [
-    "MissingFileError",
     "register_format",
     "surface_reader",
     "polyline_reader",
@@ -45,14 +44,6 @@ MIN_POLYLINE_POINTS = 2
 
 _SURFACE_READERS: dict[str, SurfaceReader] = {}
 _POLYLINE_READERS: dict[str, PolylineReader] = {}
-
-
-class MissingFileError(InputError, FileNotFoundError):
-    """A data file named by the model (or passed to a reader) does not exist.
-
-    It is an :class:`~foldmesh.errors.InputError` (hence a ``ValueError``) and
-    also a ``FileNotFoundError``, so either ``except`` clause catches it.
-    """
 
 
 def register_format(
@@ -136,7 +127,7 @@ def check_file(path) -> Path:
 
     Raises
     ------
-    MissingFileError
+    ~foldmesh.errors.MissingFileError
         Nothing exists at ``path``.
     InputError
         ``path`` is a folder, or the file is empty.

@@ -371,7 +371,7 @@ def read_objects(path) -> tuple[GocadObject, ...]:
 
     Raises
     ------
-    MissingFileError
+    ~foldmesh.errors.MissingFileError
         The file does not exist.
     InputError
         Not a GOCAD file; an object without END (truncated file); a malformed

@@ -118,7 +118,7 @@ def read(path, *, name: str | None = None) -> PointCloud | TriSurface:
 
     Raises
     ------
-    MissingFileError
+    ~foldmesh.errors.MissingFileError
         The file does not exist.
     InputError
         A malformed ``v`` or ``f`` line (named by line number), a face index

@@ -64,7 +64,7 @@ def read(path, *, name: str | None = None) -> PointCloud | TriSurface:
 
     Raises
     ------
-    MissingFileError
+    ~foldmesh.errors.MissingFileError
         The file does not exist.
     InputError
         The file is not PLY, has no vertices or fewer than three, non-finite

@@ -124,7 +124,7 @@ def read(path, *, name: str | None = None) -> PointCloud | TriSurface:
 
     Raises
     ------
-    MissingFileError
+    ~foldmesh.errors.MissingFileError
         The file does not exist.
     InputError
         VTK cannot read the file, it holds no points (or fewer than three),

@@ -208,7 +208,7 @@ def read_array(path, *, minimum: int = MIN_SURFACE_POINTS, what: str = "surface"
 
     Raises
     ------
-    MissingFileError
+    ~foldmesh.errors.MissingFileError
         The file does not exist.
     InputError
         A row is malformed (the message names its line), has NaN or infinite

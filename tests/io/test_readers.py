@@ -13,8 +13,8 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from foldmesh.datatypes import PointCloud, Polyline, TriSurface
-from foldmesh.errors import InputError
-from foldmesh.io import SUPPORTED_EXTENSIONS, MissingFileError, read, read_points, read_polyline
+from foldmesh.errors import InputError, MissingFileError
+from foldmesh.io import SUPPORTED_EXTENSIONS, read, read_points, read_polyline
 
 # Points at UTM coordinates, where float32 storage is visibly lossy.
 OFFSET = np.array([5.5e5, 7.8e6, -2.0e3])
