@@ -4,15 +4,21 @@ from __future__ import annotations
 
 import pytest
 
-from foldmesh.datasets import Horizon, demo_model, layered_model
-from foldmesh.pipeline import mesh
 from helpers import UTM
 
+
+def mesh(model):
+    """Run the whole pipeline (imported here so that unit tests do not need the pipeline to import)."""
+    from foldmesh.pipeline import mesh as run
+
+    return run(model)
 
 
 @pytest.fixture(scope="session")
 def demo():
     """The demo model at refine length 100 m, its analytic truth and its mesh."""
+    from foldmesh.datasets import demo_model
+
     model, truth = demo_model(refine_length=100.0)
     return model, truth, mesh(model)
 
@@ -37,6 +43,8 @@ def demo_written(demo, tmp_path_factory):
 @pytest.fixture(scope="session")
 def single_horizon():
     """A small box cut by one anticlinal horizon, no fault."""
+    from foldmesh.datasets import Horizon, layered_model
+
     horizon = Horizon("H1", -500.0, 100.0, 20.0, 1000.0, 1000.0, 1500.0)
     model, truth = layered_model(horizons=(horizon,), fault=None, refine_length=150.0, points_per_surface=800)
     return model, truth, mesh(model)
