@@ -10,16 +10,27 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from foldmesh.errors import InputError
+
 __all__ = ["PointCloud", "TriSurface", "Polyline", "Boundary", "PLC", "TetMesh"]
 
 
-def _frozen_array(value, name: str, *, dtype, ndim: int, width: int | None) -> np.ndarray:
-    array = np.array(value, dtype=dtype, copy=True)
+def _frozen_array(value, name: str, *, dtype, ndim: int, width: int | None, owner: str = "") -> np.ndarray:
+    """A read-only copy of ``value`` as ``dtype``, after checking its shape; ``owner`` names the object in errors."""
+    shape = "(n,)" if ndim == 1 else f"(n, {width})"
+    where = f"{owner}: " if owner else ""
+    try:
+        array = np.array(value, dtype=dtype, copy=True)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"{where}{name} must be an array of shape {shape} of numbers ({exc})") from None
     if array.ndim != ndim or (width is not None and array.shape[-1] != width):
-        shape = "(n,)" if ndim == 1 else f"(n, {width})"
-        raise ValueError(f"{name} must have shape {shape}, got {array.shape}")
+        raise InputError(f"{where}{name} must have shape {shape}, got {array.shape}")
     array.setflags(write=False)
     return array
+
+
+def _owner(kind: str, name: str) -> str:
+    return f"{kind} {name!r}" if name else kind
 
 
 @dataclass(frozen=True)
@@ -38,7 +49,9 @@ class PointCloud:
     name: str = ""
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "points", _frozen_array(self.points, "points", dtype=float, ndim=2, width=3))
+        owner = _owner("PointCloud", self.name)
+        object.__setattr__(self, "points", _frozen_array(self.points, "points", dtype=float, ndim=2, width=3,
+                                                         owner=owner))
 
     def __len__(self) -> int:
         return len(self.points)
@@ -61,10 +74,14 @@ class TriSurface:
     name: str = ""
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "vertices", _frozen_array(self.vertices, "vertices", dtype=float, ndim=2, width=3))
-        object.__setattr__(self, "faces", _frozen_array(self.faces, "faces", dtype=np.int64, ndim=2, width=3))
+        owner = _owner("TriSurface", self.name)
+        object.__setattr__(self, "vertices", _frozen_array(self.vertices, "vertices", dtype=float, ndim=2, width=3,
+                                                           owner=owner))
+        object.__setattr__(self, "faces", _frozen_array(self.faces, "faces", dtype=np.int64, ndim=2, width=3,
+                                                        owner=owner))
         if self.faces.size and (self.faces.min() < 0 or self.faces.max() >= len(self.vertices)):
-            raise ValueError(f"faces of {self.name or 'surface'} index vertices outside 0..{len(self.vertices) - 1}")
+            raise InputError(f"{owner}: faces index vertices {int(self.faces.min())}..{int(self.faces.max())}, "
+                             f"outside 0..{len(self.vertices) - 1}; every face must name three of its vertices")
 
 
 @dataclass(frozen=True)
@@ -84,7 +101,8 @@ class Polyline:
     name: str = ""
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "points", _frozen_array(self.points, "points", dtype=float, ndim=2, width=3))
+        object.__setattr__(self, "points", _frozen_array(self.points, "points", dtype=float, ndim=2, width=3,
+                                                         owner=_owner("Polyline", self.name)))
 
     @property
     def length(self) -> float:
@@ -138,9 +156,12 @@ class PLC:
         object.__setattr__(self, "markers", _frozen_array(self.markers, "markers", dtype=np.int64, ndim=1, width=None))
         object.__setattr__(self, "segments", _frozen_array(self.segments, "segments", dtype=np.int64, ndim=2, width=2))
         if len(self.markers) != len(self.triangles):
-            raise ValueError(f"PLC has {len(self.triangles)} triangles but {len(self.markers)} markers")
+            raise InputError(f"PLC has {len(self.triangles)} triangles but {len(self.markers)} markers: give one "
+                             "facet marker per triangle")
+        if self.triangles.size and (self.triangles.min() < 0 or self.triangles.max() >= len(self.vertices)):
+            raise InputError(f"PLC triangles index vertices outside 0..{len(self.vertices) - 1}")
         if self.segments.size and (self.segments.min() < 0 or self.segments.max() >= len(self.vertices)):
-            raise ValueError("PLC segments index vertices that do not exist")
+            raise InputError(f"PLC segments index vertices outside 0..{len(self.vertices) - 1}")
 
 
 @dataclass(frozen=True)
@@ -173,10 +194,14 @@ class TetMesh:
         object.__setattr__(self, "faces", _frozen_array(self.faces, "faces", dtype=np.int64, ndim=2, width=3))
         object.__setattr__(self, "facet_markers", _frozen_array(self.facet_markers, "facet_markers", dtype=np.int64, ndim=1, width=None))
         object.__setattr__(self, "face_tets", _frozen_array(self.face_tets, "face_tets", dtype=np.int64, ndim=2, width=2))
+        if self.tets.size and (self.tets.min() < 0 or self.tets.max() >= len(self.points)):
+            raise InputError(f"TetMesh tets index points outside 0..{len(self.points) - 1}")
         if len(self.material_ids) != len(self.tets):
-            raise ValueError(f"{len(self.tets)} tets but {len(self.material_ids)} material ids")
+            raise InputError(f"TetMesh has {len(self.tets)} tets but {len(self.material_ids)} material ids: give one "
+                             "material id per tetrahedron")
         if not (len(self.faces) == len(self.facet_markers) == len(self.face_tets)):
-            raise ValueError("faces, facet_markers and face_tets must have the same length")
+            raise InputError(f"TetMesh has {len(self.faces)} faces, {len(self.facet_markers)} facet markers and "
+                             f"{len(self.face_tets)} face_tets rows: they must have the same length")
 
 
 @dataclass(frozen=True)

@@ -25,6 +25,8 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
+from foldmesh.errors import InputError
+
 __all__ = [
     "OGS_TET_FACES",
     "EXODUS_TET_SIDES",
@@ -103,16 +105,17 @@ def opposite_vertex(tets: np.ndarray, bulk: np.ndarray, faces: np.ndarray) -> np
 
     Raises
     ------
-    ValueError
-        A face is not a face of its tetrahedron.
+    InputError
+        A face is not a face of its tetrahedron (faces and face_tets do not
+        describe the same mesh).
     """
     corners = tets[bulk]
     on_face = (corners[:, :, None] == faces[:, None, :]).any(axis=2)
     bad = on_face.sum(axis=1) != 3
     if np.any(bad):
         i = int(np.flatnonzero(bad)[0])
-        raise ValueError(f"face {i} {faces[i].tolist()} is not a face of tetrahedron {int(bulk[i])} "
-                         f"{corners[i].tolist()}")
+        raise InputError(f"face {i} {faces[i].tolist()} is not a face of tetrahedron {int(bulk[i])} "
+                         f"{corners[i].tolist()}: the faces and their face_tets do not describe the same mesh")
     return np.argmin(on_face, axis=1).astype(np.int64)
 
 
