@@ -3,18 +3,15 @@
 from __future__ import annotations
 
 import logging
-import signal
-import subprocess
-import sys
-import tempfile
-from pathlib import Path
 
 import numpy as np
 
 from foldmesh.datatypes import PLC
 from foldmesh.errors import MeshingError
 from foldmesh.tol import VERTEX_SLACK
-from foldmesh.volume import _tetgen_worker
+from foldmesh.volume import tetgen_worker
+from foldmesh.volume.child import run_worker
+from foldmesh.volume.volume_mesh import VolumeMesh
 
 __all__ = ["tetrahedralize", "tetgen_switches"]
 
@@ -39,7 +36,7 @@ def tetrahedralize(
     preserve_surfaces: bool = True,
     isolate: bool = True,
     snap=None,
-) -> dict[str, np.ndarray]:
+) -> VolumeMesh:
     """Mesh a checked PLC with TetGen.
 
     Parameters
@@ -62,10 +59,9 @@ def tetrahedralize(
 
     Returns
     -------
-    dict
-        ``points (n, 3)``, ``tets (m, 4)``, ``attributes (m,)`` (one value per
-        closed compartment), ``faces (k, 3)``, ``face_markers (k,)``,
-        ``face_tets (k, 2)`` (-1 where no tetrahedron).
+    VolumeMesh
+        The input vertices first, at their exact coordinates; one attribute
+        value per closed compartment.
     """
     switches = tetgen_switches(max_radius_edge=max_radius_edge, max_volume=max_volume,
                                preserve_surfaces=preserve_surfaces)
@@ -74,9 +70,15 @@ def tetrahedralize(
     center = 0.5 * (plc.vertices.min(axis=0) + plc.vertices.max(axis=0))
     local = plc.vertices - center
     sent = snap(local) if snap is not None else local
-    args = (sent, plc.triangles, plc.markers, switches, plc.segments)
+    inputs = {"vertices": sent, "triangles": plc.triangles, "markers": plc.markers, "switches": switches,
+              "segments": plc.segments}
     log.info("TetGen %s on %d vertices, %d triangles", switches, len(plc.vertices), len(plc.triangles))
-    result = _run_isolated(*args) if isolate else _tetgen_worker.run(*args)
+    if isolate:
+        result = run_worker("foldmesh.volume.tetgen_worker", inputs, mesher="TetGen", hint=(
+            "a PLC that passed foldmesh.plc.check_plc can still have a near-degenerate feature — try another "
+            "refine_length, or mesher = \"tetwild\""))
+    else:
+        result = tetgen_worker.run(**inputs)
     if len(result["tets"]) == 0:
         raise MeshingError("TetGen returned no tetrahedra: the PLC encloses no volume; check that the surfaces "
                            "and the domain box form closed compartments")
@@ -90,25 +92,5 @@ def tetrahedralize(
         raise MeshingError(f"TetGen did not keep the {n} input vertices in place (moved by {moved:.3g}); "
                            "the PLC has duplicate or near-duplicate vertices")
     points[:n] = plc.vertices
-    result["points"] = points
-    return result
-
-
-def _run_isolated(vertices, triangles, markers, switches: str, segments) -> dict[str, np.ndarray]:
-    """TetGen in a fresh interpreter, talking through .npz files."""
-    with tempfile.TemporaryDirectory(prefix="foldmesh-tetgen-") as tmp:
-        source, target = Path(tmp) / "plc.npz", Path(tmp) / "mesh.npz"
-        np.savez(source, vertices=vertices, triangles=triangles, markers=markers, switches=switches,
-                 segments=segments)
-        proc = subprocess.run([sys.executable, "-m", "foldmesh.volume._tetgen_worker", str(source), str(target)],
-                              capture_output=True, text=True, cwd=tmp)
-        if proc.returncode != 0 or not target.exists():
-            tail = " | ".join((proc.stderr or proc.stdout).strip().splitlines()[-3:])
-            how = (f"was killed by signal {signal.Signals(-proc.returncode).name}" if proc.returncode < 0
-                   else f"exited with code {proc.returncode}")
-            raise MeshingError(
-                f"TetGen {how} ({tail or 'no message'}); a PLC that passed foldmesh.plc.check_plc can still "
-                "have a near-degenerate feature — try another refine_length, or mesher = \"tetwild\""
-            )
-        with np.load(target) as data:
-            return {key: data[key] for key in data.files}
+    return VolumeMesh(points, result["tets"], result["attributes"], result["faces"], result["face_markers"],
+                      result["face_tets"])

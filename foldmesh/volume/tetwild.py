@@ -19,18 +19,16 @@ recovers the rest geometrically:
 fTetWild is not deterministic (its element counts vary by a few per cent
 from run to run, even on one thread); volumes and areas agree to the envelope.
 
-The result has the same keys as :func:`foldmesh.volume.tetgen.tetrahedralize`.
+The result is a :class:`~foldmesh.volume.volume_mesh.VolumeMesh`, as from
+:func:`foldmesh.volume.tetgen.tetrahedralize`.
 """
 
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import logging
-import signal
-import subprocess
-import sys
 import tempfile
-from pathlib import Path
 
 import numpy as np
 
@@ -38,7 +36,9 @@ from foldmesh.datatypes import PLC
 from foldmesh.errors import MeshingError
 from foldmesh.geometry.proximity import closest_on_triangles
 from foldmesh.geometry.quality import tet_volumes
-from foldmesh.volume import _tetwild_worker
+from foldmesh.volume import tetwild_worker
+from foldmesh.volume.child import run_worker
+from foldmesh.volume.volume_mesh import VolumeMesh
 
 __all__ = ["tetrahedralize_tetwild", "recover_regions"]
 
@@ -57,7 +57,7 @@ def tetrahedralize_tetwild(
     snap=None,
     threads: int = 0,
     optimize: bool = True,
-) -> dict[str, np.ndarray]:
+) -> VolumeMesh:
     """Mesh a checked PLC with fTetWild and recover compartments and facet markers.
 
     Parameters
@@ -83,10 +83,8 @@ def tetrahedralize_tetwild(
 
     Returns
     -------
-    dict
-        ``points (n, 3)``, ``tets (m, 4)`` (positive volume), ``attributes (m,)``
-        (compartment 1..c), ``faces (k, 3)``, ``face_markers (k,)`` (all > 0),
-        ``face_tets (k, 2)`` (-1 where no tetrahedron).
+    VolumeMesh
+        Attributes numbered 1..c by compartment; face markers all > 0.
     """
     if not (edge_length > 0 and envelope > 0):
         raise MeshingError(f"TetWild needs a positive edge length and envelope, got {edge_length!r}, {envelope!r}")
@@ -98,17 +96,18 @@ def tetrahedralize_tetwild(
     options = {"edge_length": float(edge_length), "epsilon": envelope / diagonal, "threads": int(threads),
                "optimize": bool(optimize)}
     log.info("fTetWild on %d vertices, %d triangles: %s", len(local), len(plc.triangles), options)
+    inputs = {"vertices": local, "triangles": plc.triangles, **options}
     if isolate:
-        raw = _run_isolated(local, plc.triangles, options)
+        raw = run_worker("foldmesh.volume.tetwild_worker", inputs, mesher="TetWild",
+                         hint="try another refine_length, or mesher = \"tetgen\"")
     else:
         with tempfile.TemporaryDirectory(prefix="foldmesh-tetwild-") as tmp, contextlib.chdir(tmp):
-            raw = _tetwild_worker.run(local, plc.triangles, **options)
+            raw = tetwild_worker.run(**inputs)
     if len(raw["tets"]) == 0:
         raise MeshingError("TetWild returned no tetrahedra: the PLC encloses no volume; check that the surfaces "
                            "and the domain box form closed compartments")
-    result = recover_regions(raw["points"], raw["tets"], local, plc.triangles, plc.markers, distance=envelope)
-    result["points"] = result["points"] + center
-    return result
+    mesh = recover_regions(raw["points"], raw["tets"], local, plc.triangles, plc.markers, distance=envelope)
+    return dataclasses.replace(mesh, points=mesh.points + center)
 
 
 def recover_regions(
@@ -119,7 +118,7 @@ def recover_regions(
     plc_markers: np.ndarray,
     *,
     distance: float,
-) -> dict[str, np.ndarray]:
+) -> VolumeMesh:
     """Compartments and marked faces of an unfiltered tetrahedral mesh of a PLC's bounding box.
 
     Parameters
@@ -136,10 +135,8 @@ def recover_regions(
 
     Returns
     -------
-    dict
-        ``points (n', 3)``, ``tets (m', 4)``, ``attributes (m',)``, ``faces (k, 3)``,
-        ``face_markers (k,)``, ``face_tets (k, 2)``: the tetrahedra inside the
-        PLC, positively oriented, and the faces on it.
+    VolumeMesh
+        The tetrahedra inside the PLC, positively oriented, and the faces on it.
     """
     tets = np.asarray(tets, dtype=np.int64)
     vols = tet_volumes(points, tets)
@@ -193,14 +190,8 @@ def recover_regions(
     remap = remap.reshape(-1, 4)
     lookup = np.full(len(points), -1, dtype=np.int64)
     lookup[used] = np.arange(len(used))
-    return {
-        "points": np.asarray(points, dtype=float)[used],
-        "tets": remap,
-        "attributes": attributes,
-        "faces": lookup[unique_faces[marked]],
-        "face_markers": face_markers,
-        "face_tets": face_tets,
-    }
+    return VolumeMesh(np.asarray(points, dtype=float)[used], remap, attributes, lookup[unique_faces[marked]],
+                      face_markers, face_tets)
 
 
 def _face_pairs(tets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -295,20 +286,3 @@ def _open_markers(triangles: np.ndarray, markers: np.ndarray) -> np.ndarray:
     _, inverse, counts = np.unique(edges, axis=0, return_inverse=True, return_counts=True)
     free = counts[inverse.reshape(-1)] == 1
     return np.unique(np.repeat(np.asarray(markers, dtype=np.int64), 3)[free])
-
-
-def _run_isolated(vertices, triangles, options: dict) -> dict[str, np.ndarray]:
-    """fTetWild in a fresh interpreter, talking through .npz files, in a scratch folder."""
-    with tempfile.TemporaryDirectory(prefix="foldmesh-tetwild-") as tmp:
-        source, target = Path(tmp) / "plc.npz", Path(tmp) / "mesh.npz"
-        np.savez(source, vertices=vertices, triangles=triangles, **options)
-        proc = subprocess.run([sys.executable, "-m", "foldmesh.volume._tetwild_worker", str(source), str(target)],
-                              capture_output=True, text=True, cwd=tmp)
-        if proc.returncode != 0 or not target.exists():
-            tail = " | ".join((proc.stderr or proc.stdout).strip().splitlines()[-3:])
-            how = (f"was killed by signal {signal.Signals(-proc.returncode).name}" if proc.returncode < 0
-                   else f"exited with code {proc.returncode}")
-            raise MeshingError(f"TetWild {how} ({tail or 'no message'}); try another refine_length, "
-                               "or mesher = \"tetgen\"")
-        with np.load(target) as data:
-            return {key: data[key] for key in data.files}

@@ -61,7 +61,7 @@ def _split_cube_soup(step=STEP, flap=False):
 
 
 def _area(out: dict, marker: int) -> float:
-    p = out["points"][out["faces"][out["face_markers"] == marker]]
+    p = out.points[out.faces[out.face_markers == marker]]
     return float(0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1).sum())
 
 
@@ -74,17 +74,17 @@ def test_recovery_on_an_exact_background_mesh(grid):
     points, tets = grid
     vertices, triangles, markers = _split_cube_soup()
     out = recover_regions(points, tets, vertices, triangles, markers, distance=1e-6)
-    vols = tet_volumes(out["points"], out["tets"])
+    vols = tet_volumes(out.points, out.tets)
     assert vols.min() > 0
-    comps = out["attributes"].astype(int)
+    comps = out.attributes.astype(int)
     per = sorted(vols[comps == c].sum() for c in np.unique(comps))
     assert per == pytest.approx([0.3, 0.7], rel=1e-12)  # the outside of the cube is dropped
     # Every PLC triangle is a face of the mesh with its own marker: 4 walls x 200, 2 x 200, 200.
-    assert np.bincount(out["face_markers"]).tolist() == [0, 800, 400, 200]
+    assert np.bincount(out.face_markers).tolist() == [0, 800, 400, 200]
     assert _area(out, 3) == pytest.approx(1.0) and _area(out, 1) == pytest.approx(4.0)
-    inner = out["face_markers"] == 3
-    assert np.all(out["face_tets"][inner] >= 0) and np.all(out["face_tets"][~inner, 1] == -1)
-    assert np.all(comps[out["face_tets"][inner, 0]] != comps[out["face_tets"][inner, 1]])
+    inner = out.face_markers == 3
+    assert np.all(out.face_tets[inner] >= 0) and np.all(out.face_tets[~inner, 1] == -1)
+    assert np.all(comps[out.face_tets[inner, 0]] != comps[out.face_tets[inner, 1]])
 
 
 @settings(max_examples=5, deadline=None)
@@ -97,11 +97,11 @@ def test_recovery_does_not_depend_on_tet_order_or_orientation(grid, seed):
     shuffled[flip] = shuffled[flip][:, [1, 0, 2, 3]]
     vertices, triangles, markers = _split_cube_soup()
     out = recover_regions(points, shuffled, vertices, triangles, markers, distance=1e-6)
-    vols = tet_volumes(out["points"], out["tets"])
-    comps = out["attributes"].astype(int)
+    vols = tet_volumes(out.points, out.tets)
+    comps = out.attributes.astype(int)
     assert vols.min() > 0
     assert sorted(vols[comps == c].sum() for c in np.unique(comps)) == pytest.approx([0.3, 0.7], rel=1e-12)
-    assert np.bincount(out["face_markers"]).tolist() == [0, 800, 400, 200]
+    assert np.bincount(out.face_markers).tolist() == [0, 800, 400, 200]
 
 
 def test_a_gap_in_the_meshed_surface_is_a_leak(grid):
@@ -118,10 +118,10 @@ def test_a_gap_in_the_meshed_surface_is_a_leak(grid):
 def test_a_surface_with_free_edges_may_lie_inside_one_compartment(grid):
     points, tets = grid
     out = recover_regions(points, tets, *_split_cube_soup(flap=True), distance=1e-6)
-    flap = out["face_markers"] == 4
+    flap = out.face_markers == 4
     assert flap.sum() == 72  # 6 x 6 grid squares, two triangles each
-    comps = out["attributes"].astype(int)
-    assert np.all(comps[out["face_tets"][flap, 0]] == comps[out["face_tets"][flap, 1]])
+    comps = out.attributes.astype(int)
+    assert np.all(comps[out.face_tets[flap, 0]] == comps[out.face_tets[flap, 1]])
     assert len(np.unique(comps)) == 2
 
 
@@ -132,13 +132,13 @@ def test_fTetWild_meshes_the_split_cube(isolate):
     envelope = 5e-3 * np.sqrt(3)
     out = tetrahedralize_tetwild(PLC(vertices, triangles, markers), edge_length=0.2, envelope=envelope,
                                  isolate=isolate)
-    vols = tet_volumes(out["points"], out["tets"])
+    vols = tet_volumes(out.points, out.tets)
     assert vols.min() > 0
-    comps = out["attributes"].astype(int)
+    comps = out.attributes.astype(int)
     per = sorted(vols[comps == c].sum() for c in np.unique(comps))
     # Each surface stays within the envelope: volumes are off by at most envelope x area.
     assert per == pytest.approx([0.3, 0.7], abs=envelope * 3.2)
-    assert set(np.unique(out["face_markers"]).tolist()) == {1, 2, 3}
+    assert set(np.unique(out.face_markers).tolist()) == {1, 2, 3}
     for marker, area in ((1, 4.0), (2, 2.0), (3, 1.0)):
         assert _area(out, marker) == pytest.approx(area, rel=1e-2)
     assert not (Path.cwd() / "__tracked_surface.stl").exists()  # fTetWild's scratch file stays in the child's folder

@@ -1,8 +1,8 @@
 """Runs fTetWild (pytetwild) in a child process: it can abort the process, and it
 writes ``__tracked_surface.stl`` into the working directory.
 
-Used as ``python -m foldmesh.volume._tetwild_worker IN.npz OUT.npz``; it
-imports nothing of foldmesh beyond this module.
+Used as ``python -m foldmesh.volume.tetwild_worker IN.npz OUT.npz`` by
+:func:`foldmesh.volume.child.run_worker`.
 """
 
 from __future__ import annotations
@@ -10,6 +10,8 @@ from __future__ import annotations
 import sys
 
 import numpy as np
+
+from foldmesh.volume.child import serve
 
 
 def run(vertices: np.ndarray, triangles: np.ndarray, *, edge_length: float, epsilon: float,
@@ -34,14 +36,5 @@ def run(vertices: np.ndarray, triangles: np.ndarray, *, edge_length: float, epsi
     return {"points": np.asarray(points, dtype=np.float64), "tets": np.asarray(tets, dtype=np.int64)}
 
 
-def main(argv: list[str]) -> int:
-    source, target = argv
-    with np.load(source) as data:
-        result = run(data["vertices"], data["triangles"], edge_length=float(data["edge_length"]),
-                     epsilon=float(data["epsilon"]), threads=int(data["threads"]), optimize=bool(data["optimize"]))
-    np.savez(target, **result)
-    return 0
-
-
 if __name__ == "__main__":
-    sys.exit(main(sys.argv[1:]))
+    sys.exit(serve(run, sys.argv[1:]))

@@ -1,7 +1,7 @@
 """Runs TetGen in a child process: TetGen aborts the process on some bad PLCs.
 
-Used as ``python -m foldmesh.volume._tetgen_worker IN.npz OUT.npz``; it
-imports nothing of foldmesh beyond this module.
+Used as ``python -m foldmesh.volume.tetgen_worker IN.npz OUT.npz`` by
+:func:`foldmesh.volume.child.run_worker`.
 """
 
 from __future__ import annotations
@@ -9,6 +9,8 @@ from __future__ import annotations
 import sys
 
 import numpy as np
+
+from foldmesh.volume.child import serve
 
 
 def run(vertices: np.ndarray, triangles: np.ndarray, markers: np.ndarray, switches: str,
@@ -37,13 +39,5 @@ def run(vertices: np.ndarray, triangles: np.ndarray, markers: np.ndarray, switch
     }
 
 
-def main(argv: list[str]) -> int:
-    source, target = argv
-    with np.load(source) as data:
-        result = run(data["vertices"], data["triangles"], data["markers"], str(data["switches"]), data["segments"])
-    np.savez(target, **result)
-    return 0
-
-
 if __name__ == "__main__":
-    sys.exit(main(sys.argv[1:]))
+    sys.exit(serve(run, sys.argv[1:]))
