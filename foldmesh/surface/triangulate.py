@@ -6,13 +6,12 @@ import numpy as np
 import triangle
 
 from foldmesh.errors import SurfaceError
+from foldmesh.geometry.sizing import max_triangle_area
 
 __all__ = ["triangulate", "grid_mesh", "max_area_for"]
 
-
-def max_area_for(length: float) -> float:
-    """Area of an equilateral triangle of side ``length``: Triangle's area bound for a target edge length."""
-    return np.sqrt(3.0) / 4.0 * length**2
+#: Triangle's area bound for a target edge length (the name this stage has used).
+max_area_for = max_triangle_area
 
 
 def triangulate(
