@@ -34,6 +34,7 @@ log = logging.getLogger(__name__)
 EXODUS_VERSION = np.float32(8.03)
 _MAX_NAME = 255  # Exodus names are at most 255 characters (len_name = 256)
 _INT32_MAX = np.iinfo(np.int32).max
+_LEN_NAME = 256  # the len_name dimension: names of up to 255 bytes and a terminator
 
 
 def write_exodus(path, points: np.ndarray, tets: np.ndarray, material_ids: np.ndarray,
@@ -76,7 +77,6 @@ def write_exodus(path, points: np.ndarray, tets: np.ndarray, material_ids: np.nd
     position[order] = np.arange(len(tets))
     names = ([block_names.get(int(b), f"block_{int(b)}") for b in blocks] + [s[1] for s in side_sets]
              + [n[0] for n in node_sets])
-    len_name = 256
     longest = max([len(n.encode("utf-8")) for n in names] + [32])
     with netCDF4.Dataset(str(path), "w", format="NETCDF3_64BIT_OFFSET") as nc:
         # netCDF-3 rewrites the file whenever it goes back from data to define
@@ -89,7 +89,7 @@ def write_exodus(path, points: np.ndarray, tets: np.ndarray, material_ids: np.nd
             "title": title[:80],
         })
         dims = {
-            "len_string": 33, "len_line": 81, "four": 4, "len_name": len_name, "time_step": None,
+            "len_string": 33, "len_line": 81, "four": 4, "len_name": _LEN_NAME, "time_step": None,
             "num_dim": 3, "num_nodes": len(points), "num_elem": len(tets), "num_el_blk": len(blocks),
         }
         if side_sets:
@@ -98,52 +98,77 @@ def write_exodus(path, points: np.ndarray, tets: np.ndarray, material_ids: np.nd
             dims["num_node_sets"] = len(node_sets)
         for name, size in dims.items():
             nc.createDimension(name, size)
-        pending: list[tuple] = []
-
-        def var(key, dtype, dimensions, values, **attrs):
-            v = nc.createVariable(key, dtype, dimensions)
-            for attr, value in attrs.items():
-                v.setncattr(attr, value)
-            pending.append((v, values))
-
-        def ids(prefix, dim, values):
-            var(f"{prefix}_status", "i4", (dim,), np.ones(len(values), dtype=np.int32))
-            var(f"{prefix}_prop1", "i4", (dim,), np.asarray(values, dtype=np.int32), name="ID")
-
-        def text(key, dim, strings):
-            var(key, "S1", (dim, "len_name"), _chars(strings, len_name))
-
+        out = _Definitions(nc)
         nc.createVariable("time_whole", "f8", ("time_step",))
-        text("coor_names", "num_dim", ["X", "Y", "Z"])
+        out.text("coor_names", "num_dim", ["X", "Y", "Z"])
         for axis, key in enumerate(("coordx", "coordy", "coordz")):
-            var(key, "f8", ("num_nodes",), points[:, axis])
-        var("elem_num_map", "i4", ("num_elem",), (order + 1).astype(np.int32))
-        ids("eb", "num_el_blk", blocks)
-        text("eb_names", "num_el_blk", names[: len(blocks)])
-        start = 0
-        for b, block in enumerate(blocks, start=1):
-            count = int(np.count_nonzero(material_ids == block))
-            nc.createDimension(f"num_el_in_blk{b}", count)
-            nc.createDimension(f"num_nod_per_el{b}", 4)
-            var(f"connect{b}", "i4", (f"num_el_in_blk{b}", f"num_nod_per_el{b}"),
-                (tets[order[start:start + count]] + 1).astype(np.int32), elem_type="TETRA")
-            start += count
+            out.var(key, "f8", ("num_nodes",), points[:, axis])
+        out.var("elem_num_map", "i4", ("num_elem",), (order + 1).astype(np.int32))
+        _define_blocks(out, tets, material_ids, blocks, order, names[: len(blocks)])
         if side_sets:
-            ids("ss", "num_side_sets", [s[0] for s in side_sets])
-            text("ss_names", "num_side_sets", [s[1] for s in side_sets])
-            for s, (_, _, elems, sides) in enumerate(side_sets, start=1):
-                nc.createDimension(f"num_side_ss{s}", len(elems))
-                var(f"elem_ss{s}", "i4", (f"num_side_ss{s}",),
-                    (position[np.asarray(elems, dtype=np.int64)] + 1).astype(np.int32))
-                var(f"side_ss{s}", "i4", (f"num_side_ss{s}",), np.asarray(sides, dtype=np.int32))
+            _define_side_sets(out, side_sets, position)
         if node_sets:
-            ids("ns", "num_node_sets", np.arange(1, len(node_sets) + 1))
-            text("ns_names", "num_node_sets", [n[0] for n in node_sets])
-            for w, (_, nodes) in enumerate(node_sets, start=1):
-                nc.createDimension(f"num_nod_ns{w}", len(nodes))
-                var(f"node_ns{w}", "i4", (f"num_nod_ns{w}",), (np.asarray(nodes, dtype=np.int64) + 1).astype(np.int32))
-        for v, values in pending:
+            _define_node_sets(out, node_sets)
+        out.write()
+
+
+class _Definitions:
+    """netCDF variables defined now and written all at once at the end (see :func:`write_exodus`)."""
+
+    def __init__(self, nc):
+        self.nc = nc
+        self.pending: list[tuple] = []
+
+    def var(self, key, dtype, dimensions, values, **attrs):
+        v = self.nc.createVariable(key, dtype, dimensions)
+        for attr, value in attrs.items():
+            v.setncattr(attr, value)
+        self.pending.append((v, values))
+
+    def ids(self, prefix, dim, values):
+        self.var(f"{prefix}_status", "i4", (dim,), np.ones(len(values), dtype=np.int32))
+        self.var(f"{prefix}_prop1", "i4", (dim,), np.asarray(values, dtype=np.int32), name="ID")
+
+    def text(self, key, dim, strings):
+        self.var(key, "S1", (dim, "len_name"), _chars(strings, _LEN_NAME))
+
+    def write(self):
+        for v, values in self.pending:
             v[:] = values
+
+
+def _define_blocks(out: _Definitions, tets, material_ids, blocks, order, names) -> None:
+    """One element block per material, elements in block order."""
+    out.ids("eb", "num_el_blk", blocks)
+    out.text("eb_names", "num_el_blk", names)
+    start = 0
+    for b, block in enumerate(blocks, start=1):
+        count = int(np.count_nonzero(material_ids == block))
+        out.nc.createDimension(f"num_el_in_blk{b}", count)
+        out.nc.createDimension(f"num_nod_per_el{b}", 4)
+        out.var(f"connect{b}", "i4", (f"num_el_in_blk{b}", f"num_nod_per_el{b}"),
+                (tets[order[start:start + count]] + 1).astype(np.int32), elem_type="TETRA")
+        start += count
+
+
+def _define_side_sets(out: _Definitions, side_sets, position) -> None:
+    """One side set per surface: Exodus element numbers (block order) and local side numbers."""
+    out.ids("ss", "num_side_sets", [s[0] for s in side_sets])
+    out.text("ss_names", "num_side_sets", [s[1] for s in side_sets])
+    for s, (_, _, elems, sides) in enumerate(side_sets, start=1):
+        out.nc.createDimension(f"num_side_ss{s}", len(elems))
+        out.var(f"elem_ss{s}", "i4", (f"num_side_ss{s}",),
+                (position[np.asarray(elems, dtype=np.int64)] + 1).astype(np.int32))
+        out.var(f"side_ss{s}", "i4", (f"num_side_ss{s}",), np.asarray(sides, dtype=np.int32))
+
+
+def _define_node_sets(out: _Definitions, node_sets) -> None:
+    """One node set per well, ids 1, 2, ..."""
+    out.ids("ns", "num_node_sets", np.arange(1, len(node_sets) + 1))
+    out.text("ns_names", "num_node_sets", [n[0] for n in node_sets])
+    for w, (_, nodes) in enumerate(node_sets, start=1):
+        out.nc.createDimension(f"num_nod_ns{w}", len(nodes))
+        out.var(f"node_ns{w}", "i4", (f"num_nod_ns{w}",), (np.asarray(nodes, dtype=np.int64) + 1).astype(np.int32))
 
 
 def _chars(names: list[str], width: int) -> np.ndarray:
