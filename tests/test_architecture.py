@@ -125,3 +125,20 @@ def test_no_private_names_imported_across_modules():
                 bad += [f"{module}:{line} imports {n} from {target}" for n in names if n.startswith("_")
                         and not n.startswith("__")]
     assert not bad, "\n".join(bad)
+
+
+#: Longest function body (lines of code, the docstring not counted) allowed without a reason in its docstring.
+MAX_FUNCTION_LINES = 80
+
+
+def test_functions_are_short_or_say_why():
+    long = []
+    for module, path in _modules().items():
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                doc = ast.get_docstring(node) or ""
+                body = node.body[1:] if doc and len(node.body) > 1 else node.body
+                lines = node.end_lineno - body[0].lineno + 1
+                if lines > MAX_FUNCTION_LINES and "long because" not in doc.lower():
+                    long.append(f"{module}.{node.name}: {lines} lines")
+    assert not long, f"functions over {MAX_FUNCTION_LINES} lines with no reason in their docstring: {long}"

@@ -1,12 +1,81 @@
-"""Constraint graphs of each surface, and clipping of the remeshed surfaces."""
+"""Stage 6: every surface remeshed so that it contains every intersection line and its boundary as edges.
+
+:func:`conform_surfaces` triangulates each sheet in its parameter plane with
+its lines (and well crossings) as constraints, lifts the result, keeps the
+exact coordinates of the constraint nodes, and clips it to the domain and to
+the kept side of its bounding faults.
+"""
 
 from __future__ import annotations
 
 import numpy as np
 
+from foldmesh import boundary
+from foldmesh.model import Box
 from foldmesh.plc.assemble import unique_rows
+from foldmesh.plc.build import Network, grown_corners
+from foldmesh.surface import kept_side, triangulate
+from foldmesh.tol import Tolerance
 
-__all__ = ["surface_constraints"]
+__all__ = ["surface_constraints", "conform_surfaces", "conform_sheet"]
+
+
+def conform_surfaces(sheets, network: Network, sides: dict, box: Box, *, min_angle: float,
+                     tol: Tolerance) -> list[tuple[np.ndarray, np.ndarray, int]]:
+    """Each sheet remeshed with its constraints and clipped: ``(vertices, triangles, marker)`` per sheet.
+
+    Parameters
+    ----------
+    sheets : list
+        Model surfaces then box faces, in marker order.
+    network : Network
+        From :func:`foldmesh.plc.build.build_network`.
+    sides : dict
+        Surface index -> bounding faults and sides (:func:`foldmesh.surface.fault_blocks`).
+    box : Box
+        The domain in local coordinates.
+    min_angle : float
+        Triangle's minimum angle, degrees.
+    tol : Tolerance
+    """
+    corners = grown_corners(box, tol.outline_reach * max(s.length for s in sheets))
+    pieces = []
+    for k, sheet in enumerate(sheets):
+        vertices, triangles = conform_sheet(sheet, k, network.lines, corners, min_angle=min_angle, tol=tol,
+                                            points=network.wells.crossings.get(k))
+        centroids = vertices[triangles].mean(axis=1)
+        keep = box.contains(centroids, tol=tol.snap_distance) & kept_side(centroids, sides.get(k, []), sheets)
+        pieces.append((vertices, triangles[keep], sheet.marker))
+    return pieces
+
+
+def conform_sheet(sheet, index: int, lines, outline_corners: np.ndarray, *, min_angle: float, tol: Tolerance,
+                  points=None) -> tuple[np.ndarray, np.ndarray]:
+    """One sheet triangulated with its lines as constraints and lifted; constraint nodes keep their coordinates.
+
+    A finite sheet is bounded by its own loops (which are among its lines);
+    an unbounded one by its outline around ``outline_corners``.  Triangles in
+    the holes of a sheet with several loops are dropped.
+
+    Returns
+    -------
+    vertices : (n, 3) float
+    triangles : (m, 3) int
+    """
+    outline = np.zeros((0, 2)) if sheet.finite else sheet.outline(outline_corners, sheet.length)
+    uv, xyz, segments = surface_constraints(lines, index, sheet.to_uv, outline, points=points)
+    tri_uv, triangles = triangulate(uv, segments, length=sheet.length, min_angle=min_angle, snap=tol.quantize,
+                                    name=sheet.name)
+    if len(sheet.loops) > 1:
+        centroids = tri_uv[triangles].mean(axis=1)
+        in_hole = np.zeros(len(triangles), dtype=bool)
+        for hole in sheet.loops[1:]:
+            in_hole |= boundary.points_in_loop(centroids, sheet.to_uv(hole))
+        triangles = triangles[~in_hole]
+    vertices = sheet.lift(tri_uv)
+    fixed = np.all(np.isfinite(xyz), axis=1)
+    vertices[: len(xyz)][fixed] = xyz[fixed]
+    return vertices, triangles
 
 
 def surface_constraints(lines, surface: int, to_uv, outline_uv: np.ndarray, points=None):

@@ -2,9 +2,15 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
+
 import numpy as np
 
-__all__ = ["segment_triangle_crossings", "insert_nodes"]
+from foldmesh.errors import ModelError
+from foldmesh.geometry.resample import resample_polyline
+from foldmesh.geometry.segments import clip_polyline
+
+__all__ = ["segment_triangle_crossings", "insert_nodes", "well_nodes", "attach_segments", "WellChains", "well_chains"]
 
 
 def segment_triangle_crossings(points: np.ndarray, vertices: np.ndarray, faces: np.ndarray, *, tol: float) -> np.ndarray:
@@ -126,9 +132,6 @@ def well_nodes(points: np.ndarray, meshes, accept, *, lower, upper, length: floa
     crossings : dict
         Surface index -> (c, 3) crossing points.
     """
-    from foldmesh.geometry.segments import clip_polyline
-    from foldmesh.geometry.resample import resample_polyline
-
     pieces, crossings = [], {}
     for piece, _ in clip_polyline(np.asarray(points, float), False, lower, upper):
         found = []
@@ -176,3 +179,64 @@ def attach_segments(vertices: np.ndarray, chains, *, tol: float) -> tuple[np.nda
     vertices = np.vstack([vertices, np.array(extra).reshape(-1, 3)])
     segments = np.vstack(segments) if segments else np.zeros((0, 2), dtype=np.int64)
     return vertices, segments, ids
+
+
+@dataclass(frozen=True, eq=False)
+class WellChains:
+    """The wells' node chains and where they cross the surfaces.
+
+    Attributes
+    ----------
+    chains : list of (str, (q, 3) float)
+        Well name and node chain, one per stretch of a well inside the domain.
+    crossings : dict
+        Surface index -> (c, 3) crossing points (isolated constraint vertices of that surface).
+    counts : dict
+        Well name -> {surface name: number of crossings}.
+    """
+
+    chains: list = field(default_factory=list)
+    crossings: dict = field(default_factory=dict)
+    counts: dict = field(default_factory=dict)
+
+
+def well_chains(wells, lengths, meshes, box, *, accept, names, tol) -> WellChains:
+    """Node chains of every well and its crossings with the surfaces.
+
+    Parameters
+    ----------
+    wells : sequence of Polyline
+        Trajectories (local coordinates).
+    lengths : sequence of float
+        Node spacing of each well.
+    meshes : list of (vertices, faces)
+        Working meshes of the surfaces.
+    box : Box
+        The domain; wells are clipped to it.
+    accept : callable
+        ``accept(k, points) -> bool array``: whether crossings with surface
+        ``k`` lie on its kept part (its side of bounding faults).
+    names : list of str
+        Surface names, for the counts.
+    tol : Tolerance
+
+    Raises
+    ------
+    ModelError
+        A well lies entirely outside the domain.
+    """
+    chains, crossings, counts = [], {}, {}
+
+    def inside(k, points):
+        return box.contains(points, tol=tol.snap_distance) & accept(k, points)
+
+    for well, length in zip(wells, lengths):
+        pieces, found = well_nodes(well.points, meshes, inside, lower=box.lower, upper=box.upper, length=length,
+                                   tol=tol.snap_distance)
+        if not pieces:
+            raise ModelError(f"well {well.name!r} lies entirely outside the domain box; check its coordinates")
+        chains.extend((well.name, piece) for piece in pieces)
+        counts[well.name] = {names[k]: int(len(pts)) for k, pts in found.items()}
+        for k, pts in found.items():
+            crossings.setdefault(k, []).append(pts)
+    return WellChains(chains, {k: np.vstack(v) for k, v in crossings.items()}, counts)

@@ -9,18 +9,47 @@ from __future__ import annotations
 
 import numpy as np
 
-from foldmesh import boundary, plc
+from foldmesh.boundary import points_in_loop
 from foldmesh.model import Model
+from foldmesh.plc.checks import triangle_areas
 
-__all__ = ["build_summary", "model_dict"]
+__all__ = ["build_summary", "fit_report", "model_dict", "EXTENDED_SHARE"]
+
+#: A surface counts as extended when more than this share of its meshed area lies outside its data.
+EXTENDED_SHARE = 1e-3
 
 
-def build_summary(model, sheets, fitted, lines, triple, complex_, points, tets, vols, material_ids, materials,
-                  compartments, faces, markers, quality, checks, warnings, timings, tol) -> dict:
-    """The summary of one run (local coordinates), as written to summary.json."""
+def build_summary(model: Model, fitted, sheets, sides: dict, network, assembled, tetra, regions, volumes, quality,
+                  checks, wells, timings, tol) -> dict:
+    """The summary of one run (local coordinates), as written to summary.json.
+
+    Parameters
+    ----------
+    model : Model
+    fitted : list of FittedSurface
+        The model's surfaces, in order.
+    sheets : list
+        Every sheet (model surfaces, then box faces), in marker order.
+    sides : dict
+        Surface index -> [(bounding fault index, side)].
+    network : Network
+    assembled : AssembledPLC
+    tetra : VolumeMesh
+    regions : Regions
+    volumes : (m,) float
+        Tetrahedron volumes.
+    quality : dict
+    checks : list of str
+    wells : list of dict
+        Per-well report.
+    timings : dict
+        Stage -> seconds.
+    tol : Tolerance
+    """
     from foldmesh import __version__
 
-    areas = plc.triangle_areas(points, faces)
+    points, faces, markers = tetra.points, regions.faces, regions.facet_markers
+    areas = triangle_areas(points, faces)
     surfaces = []
     for k, sheet in enumerate(sheets):
         mine = markers == sheet.marker
@@ -28,48 +57,57 @@ def build_summary(model, sheets, fitted, lines, triple, complex_, points, tets, 
                  "triangles": int(mine.sum()), "area": float(areas[mine].sum())}
         if k < len(fitted):
             entry.update(fit_report(fitted[k], points, faces[mine]))
+            entry["bounded_by"] = [sheets[j].name for j, _ in sides.get(k, [])]
+            entry["finite"] = sheet.finite
+            if sheet.finite:
+                entry["line_ends_on_boundary"] = network.tips.get(k, 0)
         surfaces.append(entry)
     mats = []
-    for m in materials:
-        sel = material_ids == m["material_id"]
-        mats.append({**m, "tets": int(sel.sum()), "volume": float(vols[sel].sum())})
+    for m in regions.materials:
+        sel = regions.material_ids == m["material_id"]
+        mats.append({**m, "tets": int(sel.sum()), "volume": float(volumes[sel].sum())})
+    complex_ = assembled.plc
     return {
         "foldmesh_version": __version__,
         "model": model_dict(model),
-        "counts": {"points": int(len(points)), "tets": int(len(tets)), "faces": int(len(faces)),
+        "counts": {"points": int(len(points)), "tets": int(len(tetra.tets)), "faces": int(len(faces)),
                    "plc_vertices": int(len(complex_.vertices)), "plc_triangles": int(len(complex_.triangles)),
-                   "intersection_lines": len(lines), "triple_points": int(len(triple)),
-                   "compartments": int(len(np.unique(compartments)))},
+                   "intersection_lines": len(network.lines), "triple_points": int(len(network.triple_points)),
+                   "compartments": int(len(np.unique(regions.compartments)))},
         "surfaces": surfaces,
         "materials": mats,
-        "total_volume": float(vols.sum()),
+        "total_volume": float(volumes.sum()),
         "quality": quality,
         "checks": checks,
-        "warnings": warnings,
+        "warnings": regions.warnings,
         "timings_s": {k: round(v, 4) for k, v in timings.items()},
         "tolerance": {"scale": tol.scale, "merge": tol.merge_distance, "snap": tol.snap_distance},
+        "wells": wells,
     }
 
 
-def fit_report(fit: dict, points, faces) -> dict:
-    """Per-surface facts: data, routing and how far the surface was extended beyond its data."""
-    sheet = fit["sheet"]
+def fit_report(fit, points, faces) -> dict:
+    """Per-surface facts of a FittedSurface: data, routing and how far it was extended beyond its data."""
+    sheet = fit.sheet
     tri = points[faces]
     centroid_uv = sheet.to_uv(tri.mean(axis=1))
-    area = plc.triangle_areas(points, faces)
-    outside = ~boundary.points_in_loop(centroid_uv, fit["data_loop"])
+    area = triangle_areas(points, faces)
+    outside = ~points_in_loop(centroid_uv, fit.data_loop)
     vertex_uv = sheet.to_uv(points[np.unique(faces)]) if len(faces) else np.zeros((0, 2))
     reach = float(sheet.distance_to_data(vertex_uv).max()) if len(vertex_uv) else 0.0
     total = float(area.sum()) or 1.0
     extension_area = float(area[outside].sum())
-    return {
-        "points": fit["points"], "duplicates_merged": fit["duplicates"]["merged"],
-        "planarity_ratio": fit["planarity"], "point_spacing": fit["spacing"],
-        "boundary": fit["boundary"], "unfold": sheet.unfold, "interpolation": sheet.height.method,
-        "routing": fit.get("routing"),
-        "extension": {"extended": bool(extension_area > 1e-3 * total), "area": extension_area,
+    out = {
+        "points": fit.points, "duplicates_merged": fit.duplicates_merged,
+        "planarity_ratio": fit.planarity, "point_spacing": fit.spacing,
+        "boundary": fit.boundary, "unfold": sheet.unfold, "interpolation": sheet.height.method,
+        "routing": fit.routing,
+        "extension": {"extended": bool(extension_area > EXTENDED_SHARE * total), "area": extension_area,
                       "fraction": extension_area / total, "max_distance_to_data": reach},
     }
+    if fit.loops:
+        out["loops"] = list(fit.loops)
+    return out
 
 
 def model_dict(model: Model) -> dict:

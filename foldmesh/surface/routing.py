@@ -1,7 +1,7 @@
 """Per-surface routing: PCA plane + alpha shape, or angular-gap boundary + Isomap unfolding.
 
-Part of the pipeline layer (it chains the boundary, unfold and surface
-stages for one surface); :mod:`foldmesh.pipeline` calls :func:`choose` and,
+Part of fitting a surface (it chains the boundary and unfold stages for one
+surface): :func:`foldmesh.surface.fit.fit_surface` calls :func:`choose` and,
 for folded surfaces, :func:`fit_folded`.
 
 The rule (``unfold = "auto"``, ``boundary = "auto"``): PCA + alpha shape
@@ -22,13 +22,16 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
-from foldmesh import boundary, surface, unfold
+from foldmesh import boundary, unfold
 from foldmesh.errors import SurfaceError, UnfoldError
 from foldmesh.geometry.neighbors import neighbourhood, orient_normals, surface_graph
 from foldmesh.geometry.intersect import self_intersections
 from foldmesh.geometry.segments import segment_crossings
 from foldmesh.geometry.resample import subdivide_loop
+from foldmesh.surface.fitted import FittedSurface
+from foldmesh.surface.mapped import MappedSheet, fit_map
 from foldmesh.surface.sheet import BOX_FACE_NAMES
+from foldmesh.surface.triangulate import grid_mesh
 from foldmesh.tol import Tolerance
 
 __all__ = ["choose", "fit_folded", "unfold_cloud", "folded_sheet", "planar_loop", "PLANARITY_LIMIT", "EXTENSIONS"]
@@ -194,7 +197,7 @@ def _outline(region: np.ndarray, sheet_like, reach: float, length: float) -> np.
     """A simple CCW loop around the region grown by ``reach``: alpha shape of a fine grid, resampled."""
     step = 0.5 * length
     lower, upper = region.min(axis=0) - reach - 2 * step, region.max(axis=0) + reach + 2 * step
-    grid, _ = surface.grid_mesh(lower, upper, step)
+    grid, _ = grid_mesh(lower, upper, step)
     inside = grid[sheet_like.region_mask(grid, reach)]
     loop = inside[boundary.alpha_loop(inside)]
     points, _ = boundary.resample_loop(loop, length)
@@ -256,29 +259,29 @@ def unfold_cloud(points: np.ndarray, *, name: str = "surface", boundary_method: 
         )
     sub_hood = hood if keep.all() else neighbourhood(pts, k=boundary.GAP_NEIGHBOURS)
     region, method = _region(boundary_method, pts, uv, sub_hood, name, tol)
-    lift = surface.fit_map(uv, pts, method=interpolation, smoothing=smoothing, name=name)
+    lift = fit_map(uv, pts, method=interpolation, smoothing=smoothing, name=name)
     return {"points": pts, "uv": uv, "region": region, "lift": lift, "boundary": method, "duplicates": dup,
             "spacing": float(result.spacing), "numbers": numbers}
 
 
 def folded_sheet(points: np.ndarray, *, name: str = "surface", length: float, boundary_method: str = "angular_gap",
                  marker: int = 1, role: str = "horizon", smoothing: float = 0.0,
-                 tol: Tolerance | None = None) -> surface.MappedSheet:
-    """A :class:`~foldmesh.surface.MappedSheet` of a folded cloud on its own, not fitted to a domain.
+                 tol: Tolerance | None = None) -> MappedSheet:
+    """A :class:`~foldmesh.MappedSheet` of a folded cloud on its own, not fitted to a domain.
 
     Its working mesh covers the data region (no extension) and its outline
     lies :data:`OUTLINE_MARGIN` lengths beyond it.  See :func:`unfold_cloud`.
     """
     fit = unfold_cloud(points, name=name, boundary_method=boundary_method, smoothing=smoothing, tol=tol)
-    probe = surface.MappedSheet(name, marker, role, length, fit["points"], fit["uv"], fit["region"], fit["lift"],
+    probe = MappedSheet(name, marker, role, length, fit["points"], fit["uv"], fit["region"], fit["lift"],
                                 0.0, fit["region"])
     outline = _outline(fit["region"], probe, OUTLINE_MARGIN * length, length)
-    return surface.MappedSheet(name, marker, role, length, fit["points"], fit["uv"], fit["region"], fit["lift"],
+    return MappedSheet(name, marker, role, length, fit["points"], fit["uv"], fit["region"], fit["lift"],
                                0.0, outline)
 
 
 def fit_folded(spec, points: np.ndarray, *, marker: int, length: float, box, origin, tol: Tolerance,
-               decision: dict) -> dict:
+               decision: dict) -> FittedSurface:
     """Fit a folded surface for the pipeline: :func:`unfold_cloud`, then extend it to reach the walls.
 
     Parameters
@@ -299,9 +302,8 @@ def fit_folded(spec, points: np.ndarray, *, marker: int, length: float, box, ori
 
     Returns
     -------
-    dict
-        The pipeline's fit record (``sheet``, ``data_loop``, ...), with
-        ``routing`` holding ``decision``.
+    FittedSurface
+        With ``routing`` holding ``decision``.
 
     Raises
     ------
@@ -333,23 +335,22 @@ def fit_folded(spec, points: np.ndarray, *, marker: int, length: float, box, ori
                           "the point spacing or the data are too noisy there: sample it more densely, smooth it "
                           "(smoothing = ...), or split it at the hinge")
     decision["isomap"]["working_mesh_self_intersections"] = 0
-    return {"sheet": sheet, "data_loop": fit["region"], "planarity": decision["planarity_ratio"],
-            "duplicates": fit["duplicates"], "points": len(points), "spacing": fit["spacing"],
-            "boundary": fit["boundary"], "routing": decision}
+    return FittedSurface(sheet, fit["region"], decision["planarity_ratio"], len(points), fit["spacing"],
+                         fit["boundary"], fit["duplicates"]["merged"], fit["duplicates"]["max_spread"], decision)
 
 
 def _reaching_sheet(name, marker, role, length, pts, uv, region, lift, box, origin, tol):
     """The sheet with the smallest extension (in :data:`EXTENSIONS` lengths) whose working mesh leaves the box."""
     for factor in EXTENSIONS:
         reach = factor * length
-        probe = surface.MappedSheet(name, marker, role, length, pts, uv, region, lift, reach, region)
+        probe = MappedSheet(name, marker, role, length, pts, uv, region, lift, reach, region)
         vertices, triangles = probe.working_mesh(None, 0.5 * length)
         rim = _boundary_vertices(triangles)
         # The sheet must leave the box with room for the lines to reach a little past the walls.
         inside = box.contains(vertices[rim], tol=0.25 * length)
         if not inside.any():
             outline = _outline(region, probe, reach + OUTLINE_MARGIN * length, length)
-            sheet = surface.MappedSheet(name, marker, role, length, pts, uv, region, lift, reach, outline,
+            sheet = MappedSheet(name, marker, role, length, pts, uv, region, lift, reach, outline,
                                         _cache=probe._cache)
             if factor > EXTENSIONS[0]:
                 log.info("surface %r: extended %.3g past its data to reach the domain walls", name, reach)

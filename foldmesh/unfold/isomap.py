@@ -139,10 +139,49 @@ def isomap(
     hood = hood if hood is not None else neighbourhood(points, k=max(k, 10))
     graph = surface_graph(points, hood, k=k, max_normal_angle=max_normal_angle, max_tilt=max_tilt,
                           max_length=max_length)
+    sub, mapped, edges, lengths = _main_component(graph, n, name)
+    timings["graph_s"] = time.perf_counter() - start
+    m = len(sub)
+    matrix = coo_matrix((np.concatenate([lengths, lengths]), (np.concatenate([edges[:, 0], edges[:, 1]]),
+                                                              np.concatenate([edges[:, 1], edges[:, 0]]))),
+                        shape=(m, m)).tocsr()
+    oriented = orient_normals(hood.normals, graph)
+
+    start = time.perf_counter()
+    chosen, geodesic = choose_landmarks(matrix, min(landmarks, m))
+    timings["dijkstra_s"] = time.perf_counter() - start
+    start = time.perf_counter()
+    uv = landmark_mds(geodesic, chosen)
+    timings["mds_s"] = time.perf_counter() - start
+    del geodesic
+
+    start = time.perf_counter()
+    tangent, src, dst = _tangent_offsets(points[sub], oriented[sub], hood.tangents[sub, 0], edges)
+    if np.mean(np.linalg.det(_fit_linear(uv, tangent, src, dst, m))) < 0:
+        uv = uv * np.array([1.0, -1.0])  # MDS mirrors at random; the map keeps the normals' orientation
+    uv, residual = _arap(uv, tangent, src, dst, m, refine)
+    timings["refine_s"] = time.perf_counter() - start
+    uv = _canonical(uv)
+    full = np.full((n, 2), np.nan)
+    full[sub] = uv
+    stats = {**{k_: round(v, 4) for k_, v in timings.items()}, "points": n, "mapped": int(m),
+             "landmarks": int(len(chosen)), "edges": int(len(edges)), "pruned": graph.pruned,
+             "aligned_edge_fraction": graph.aligned_fraction, "residual": residual}
+    log.debug("isomap %r: %s", name, stats)
+    return Unfolding(full, mapped, oriented, graph, sub[chosen], hood.spacing, stats)
+
+
+def _main_component(graph, n: int, name: str):
+    """The largest connected piece of the surface graph: its point ids, mask, and edges/lengths in local ids.
+
+    Raises
+    ------
+    UnfoldError
+        The graph falls apart (the largest piece holds less than :data:`MIN_CONNECTED` of the points).
+    """
     count, labels = graph.components(n)
     sizes = np.bincount(labels)
     main = int(np.argmax(sizes))
-    timings["graph_s"] = time.perf_counter() - start
     if sizes[main] < MIN_CONNECTED * n:
         pruned = graph.pruned
         big = np.sort(sizes)[::-1][:4].tolist()
@@ -164,24 +203,18 @@ def isomap(
     keep = mapped[graph.edges[:, 0]] & mapped[graph.edges[:, 1]]
     edges = local[graph.edges[keep]]
     lengths = graph.lengths[keep]
-    m = len(sub)
-    matrix = coo_matrix((np.concatenate([lengths, lengths]), (np.concatenate([edges[:, 0], edges[:, 1]]),
-                                                              np.concatenate([edges[:, 1], edges[:, 0]]))),
-                        shape=(m, m)).tocsr()
-    oriented = orient_normals(hood.normals, graph)
+    return sub, mapped, edges, lengths
 
-    start = time.perf_counter()
-    chosen, geodesic = choose_landmarks(matrix, min(landmarks, m))
-    timings["dijkstra_s"] = time.perf_counter() - start
-    start = time.perf_counter()
-    uv = landmark_mds(geodesic, chosen)
-    timings["mds_s"] = time.perf_counter() - start
-    del geodesic
 
-    start = time.perf_counter()
-    p = points[sub]
-    normals = oriented[sub]
-    e1 = hood.tangents[sub, 0]
+def _tangent_offsets(p: np.ndarray, normals: np.ndarray, e1: np.ndarray, edges: np.ndarray):
+    """Each directed graph edge as a 2D offset in its source point's tangent plane, corrected for hinge curvature.
+
+    Returns
+    -------
+    tangent : (2e, 2) float
+    src, dst : (2e,) int
+        Source and destination of each directed edge.
+    """
     e2 = np.cross(normals, e1)
     src = np.concatenate([edges[:, 0], edges[:, 1]])
     dst = np.concatenate([edges[:, 1], edges[:, 0]])
@@ -196,18 +229,7 @@ def isomap(
     turn = np.arccos(np.clip(np.einsum("md,md->m", normals[src], normals[dst]), -1.0, 1.0))
     half = 0.5 * np.sqrt(np.maximum(turn**2 - 4.0 * float(np.median(turn)) ** 2, 0.0))
     tangent *= np.where(half > 1e-8, half / np.maximum(np.sin(half) * np.cos(half), 1e-300), 1.0)[:, None]
-    if np.mean(np.linalg.det(_fit_linear(uv, tangent, src, dst, m))) < 0:
-        uv = uv * np.array([1.0, -1.0])  # MDS mirrors at random; the map keeps the normals' orientation
-    uv, residual = _arap(uv, tangent, src, dst, m, refine)
-    timings["refine_s"] = time.perf_counter() - start
-    uv = _canonical(uv)
-    full = np.full((n, 2), np.nan)
-    full[sub] = uv
-    stats = {**{k_: round(v, 4) for k_, v in timings.items()}, "points": n, "mapped": int(m),
-             "landmarks": int(len(chosen)), "edges": int(len(edges)), "pruned": graph.pruned,
-             "aligned_edge_fraction": graph.aligned_fraction, "residual": residual}
-    log.debug("isomap %r: %s", name, stats)
-    return Unfolding(full, mapped, oriented, graph, sub[chosen], hood.spacing, stats)
+    return tangent, src, dst
 
 
 def choose_landmarks(matrix, count: int) -> tuple[np.ndarray, np.ndarray]:

@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import logging
+from dataclasses import dataclass
 
 import numpy as np
 
 from foldmesh.errors import ModelError
 
-__all__ = ["locate_points", "assign_materials"]
+__all__ = ["locate_points", "assign_materials", "Regions", "find_regions", "bounding_surfaces"]
 
 log = logging.getLogger(__name__)
 
@@ -121,3 +122,66 @@ def assign_materials(
     for w in warnings:
         log.warning(w)
     return material_ids, sorted(materials.values(), key=lambda m: m["material_id"]), warnings
+
+
+@dataclass(frozen=True, eq=False)
+class Regions:
+    """The compartments of a tetrahedral mesh, its marked faces, and the material of every tetrahedron.
+
+    Attributes
+    ----------
+    compartments : (m,) int
+        Compartment (TetGen region attribute) of each tetrahedron.
+    material_ids : (m,) int
+    materials : list of dict
+        ``material_id``, ``name``, ``compartments``, ``seeded``.
+    warnings : list of str
+    faces : (k, 3) int
+        Mesh triangles on PLC facets.
+    facet_markers : (k,) int
+    face_tets : (k, 2) int
+        Tetrahedra on both sides of each face (-1: none).
+    """
+
+    compartments: np.ndarray
+    material_ids: np.ndarray
+    materials: list
+    warnings: list
+    faces: np.ndarray
+    facet_markers: np.ndarray
+    face_tets: np.ndarray
+
+
+def find_regions(volume_mesh, units, names: dict[int, str]) -> Regions:
+    """Compartments, marked faces and materials of a meshed PLC.
+
+    Parameters
+    ----------
+    volume_mesh : VolumeMesh
+        From :func:`foldmesh.volume.mesh.mesh_volume`.
+    units : sequence of UnitSpec
+        Seeds in the mesh's coordinates.
+    names : dict
+        Facet marker -> surface name (to name unseeded compartments).
+    """
+    compartments = np.round(volume_mesh.attributes).astype(np.int64)
+    marked = volume_mesh.face_markers > 0
+    faces = volume_mesh.faces[marked]
+    markers = volume_mesh.face_markers[marked]
+    face_tets = volume_mesh.face_tets[marked]
+    neighbours = bounding_surfaces(compartments, markers, face_tets, names)
+    material_ids, materials, warnings = assign_materials(volume_mesh.points, volume_mesh.tets, compartments, units,
+                                                         neighbours=neighbours)
+    return Regions(compartments, material_ids, materials, warnings, faces, markers, face_tets)
+
+
+def bounding_surfaces(compartments: np.ndarray, markers: np.ndarray, face_tets: np.ndarray,
+                      names: dict[int, str]) -> dict[int, list[str]]:
+    """Compartment -> sorted names of the surfaces on its boundary."""
+    out: dict[int, set] = {}
+    for side in (0, 1):
+        has = face_tets[:, side] >= 0
+        comps = compartments[face_tets[has, side]]
+        for comp, marker in set(zip(comps.tolist(), markers[has].tolist())):
+            out.setdefault(comp, set()).add(names.get(marker, str(marker)))
+    return {c: sorted(v) for c, v in out.items()}

@@ -13,7 +13,7 @@ from foldmesh.datasets import demo_model
 from foldmesh.datasets.folds import isoclinal_fold, recumbent_fold_model, upright_fold
 from foldmesh.errors import SurfaceError, UnfoldError
 from foldmesh.model import Box
-from foldmesh.pipeline import _check_supported, mesh
+from foldmesh.pipeline import mesh
 from foldmesh.geometry.quality import tet_volumes
 from foldmesh.surface.routing import choose, folded_sheet
 from foldmesh.tol import Tolerance
@@ -122,7 +122,7 @@ def test_routing_keeps_planar_horizons_on_pca_and_sends_steep_folds_to_isomap():
 
 def test_isomap_and_angular_gap_are_accepted_in_the_model():
     model, _ = recumbent_fold_model(unfold="isomap", boundary="angular_gap")
-    _check_supported(model)  # no longer refused
+    assert (model.surfaces[0].unfold, model.surfaces[0].boundary) == ("isomap", "angular_gap")  # not refused
 
 
 def test_a_tight_isoclinal_fold_meshes_or_fails_with_a_clear_unfold_error():

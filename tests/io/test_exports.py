@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-import copy
+import dataclasses
 import json
 import shutil
 import subprocess
@@ -176,8 +176,7 @@ def test_exodus_reads_back_with_meshio_and_vtk(exported):
 def test_exodus_node_sets_from_well_nodes(demo, tmp_path):
     _, _, result = demo
     wells = {"GT1": np.array([5, 7, 11, 13]), "GT2-side track": np.arange(20, 40)}
-    synthetic = copy.copy(result)
-    synthetic.well_nodes = wells
+    synthetic = dataclasses.replace(result, well_nodes=wells)
     synthetic.write(tmp_path, formats=["exodus"])
     with netCDF4.Dataset(tmp_path / "mesh.exo") as nc:
         assert len(nc.dimensions["num_node_sets"]) == 2

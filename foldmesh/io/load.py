@@ -1,0 +1,78 @@
+"""Stage 1 for a model: each surface's and well's data, checked and moved into the run's local frame.
+
+The pipeline works relative to the domain's lower corner with its input snapped
+to a scale-relative grid, so that the same model at UTM coordinates gives
+bit-identical input to every later stage and the same mesh.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from foldmesh.datatypes import PointCloud, Polyline, TriSurface
+from foldmesh.errors import InputError, ModelError
+from foldmesh.io import read, read_polyline
+from foldmesh.model import SurfaceSpec, WellSpec
+from foldmesh.tol import Tolerance
+
+__all__ = ["load_surface", "load_well", "data_points"]
+
+
+def data_points(data: PointCloud | TriSurface) -> np.ndarray:
+    """The (n, 3) points of a cloud, or the vertices of a triangulated surface."""
+    return data.vertices if isinstance(data, TriSurface) else data.points
+
+
+def load_surface(spec: SurfaceSpec, *, origin, tol: Tolerance) -> PointCloud | TriSurface:
+    """The surface's data in local coordinates (``- origin``), snapped.
+
+    A TriSurface when the surface is meshed by its own triangles (``boundary``
+    ``"auto"`` or ``"mesh"`` and not ``as_points``), else a cloud.  A
+    triangulated surface is snapped to a grid fine enough to keep its boundary
+    (``tol.merge``), a cloud to the data grid.
+
+    Raises
+    ------
+    InputError
+        NaN or infinite coordinates, fewer than 3 points.
+    ModelError
+        ``boundary = "mesh"`` for a cloud.
+    """
+    data = spec.data if spec.data is not None else read(spec.source, name=spec.name)
+    if isinstance(data, TriSurface) and (spec.as_points or spec.boundary not in ("auto", "mesh")):
+        data = PointCloud(data.vertices, spec.name)
+    elif isinstance(data, TriSurface):
+        data = TriSurface(data.vertices, data.faces, spec.name)
+    if not isinstance(data, (PointCloud, TriSurface)):
+        raise InputError(f"surface {spec.name!r}: data must be a PointCloud or TriSurface, got {type(data).__name__}")
+    if spec.boundary == "mesh" and isinstance(data, PointCloud):
+        raise ModelError(f"surface {spec.name!r}: boundary = \"mesh\" needs a triangulated source (its edges used by "
+                         "one triangle are the boundary), but "
+                         + ("as_points = true" if spec.as_points else "the source holds only points")
+                         + '; use boundary = "alpha" or "convex" for a cloud')
+    pts = data_points(data)
+    bad = ~np.all(np.isfinite(pts), axis=1)
+    if np.any(bad):
+        raise InputError(f"surface {spec.name!r}: {int(bad.sum())} point(s) with NaN or infinite coordinates "
+                         f"(first: row {int(np.flatnonzero(bad)[0]) + 1}); remove or fill those rows")
+    if len(pts) < 3:
+        raise InputError(f"surface {spec.name!r}: {len(pts)} point(s) given, at least 3 are needed")
+    if isinstance(data, TriSurface):
+        return TriSurface(tol.quantize(data.vertices - origin, grid=tol.merge), data.faces, data.name)
+    return PointCloud(tol.quantize(data.points - origin, grid=tol.data_grid), data.name)
+
+
+def load_well(spec: WellSpec, *, origin, tol: Tolerance) -> Polyline:
+    """The well's trajectory in local coordinates, snapped to the data grid.
+
+    Raises
+    ------
+    InputError
+        Fewer than 2 rows, or rows that are not finite.
+    """
+    data = spec.data if spec.data is not None else read_polyline(spec.source, name=spec.name)
+    if not isinstance(data, Polyline):
+        data = Polyline(np.asarray(data, dtype=float), name=spec.name)
+    if len(data.points) < 2 or not np.all(np.isfinite(data.points)):
+        raise InputError(f"well {spec.name!r}: a trajectory needs at least 2 finite x, y, z rows")
+    return Polyline(tol.quantize(data.points - origin, grid=tol.data_grid), name=spec.name)

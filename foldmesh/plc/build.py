@@ -1,0 +1,135 @@
+"""Stage 5 for a model: the intersection network of all its surfaces and wells.
+
+:func:`build_network` intersects the working meshes of every pair of sheets,
+inserts triple points into all three lines, closes the boundary loops of
+finite sheets (with the line ends on them as shared nodes), resamples every
+line at the finer of its two surfaces' lengths, and finds where the wells
+cross the surfaces.  Both surfaces of a line later receive exactly its nodes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from foldmesh.errors import IntersectionError
+from foldmesh.model import Box
+from foldmesh.plc.network import Line, insert_triple_points, intersection_lines, loop_lines, resample_lines
+from foldmesh.plc.wells import WellChains, well_chains
+from foldmesh.surface import MeshSheet, kept_side
+from foldmesh.tol import Tolerance
+
+__all__ = ["Network", "build_network", "grown_corners", "check_horizon_crossings"]
+
+
+@dataclass(frozen=True, eq=False)
+class Network:
+    """The conforming skeleton of the PLC.
+
+    Attributes
+    ----------
+    lines : list of Line
+        Intersection lines and the boundary loops of finite sheets, resampled.
+    intersections : int
+        How many of ``lines`` are intersections (the rest are loops).
+    triple_points : (t, 3) float
+    tips : dict
+        Finite sheet index -> number of line ends on its boundary loop.
+    wells : WellChains
+    meshes : list of (vertices, triangles)
+        The working mesh of every sheet the lines were computed on.
+    """
+
+    lines: list
+    intersections: int
+    triple_points: np.ndarray
+    tips: dict = field(default_factory=dict)
+    wells: WellChains = field(default_factory=WellChains)
+    meshes: list = field(default_factory=list)
+
+
+def grown_corners(box: Box, margin: float) -> np.ndarray:
+    """The eight corners, shape (8, 3), of the box grown by ``margin`` on every side."""
+    lo, hi = np.subtract(box.lower, margin), np.add(box.upper, margin)
+    bits = np.array([[(i >> k) & 1 for k in range(3)] for i in range(8)], dtype=bool)
+    return np.where(bits, hi, lo)
+
+
+def build_network(sheets, sides: dict, box: Box, *, wells=(), well_lengths=(), origin, tol: Tolerance) -> Network:
+    """Intersect every pair of sheets (and the wells with them) inside the domain.
+
+    Parameters
+    ----------
+    sheets : list
+        Model surfaces then the six box faces, in marker order.
+    sides : dict
+        From :func:`foldmesh.surface.fault_blocks`.
+    box : Box
+        The domain in local coordinates.
+    wells : sequence of Polyline
+        Trajectories in local coordinates.
+    well_lengths : sequence of float
+        Node spacing of each well.
+    origin : (3,) float
+        The local origin, for messages in model coordinates.
+    tol : Tolerance
+
+    Raises
+    ------
+    IntersectionError
+        Two horizons cross inside the domain.
+    """
+    # Lines are kept a little past the walls; the working meshes reach further.
+    margin = max(s.length for s in sheets)
+    clip_lower = np.subtract(box.lower, tol.line_reach * margin)
+    clip_upper = np.add(box.upper, tol.line_reach * margin)
+    corners = grown_corners(box, tol.working_reach * margin)
+    meshes = [s.working_mesh(corners, 0.5 * s.length) for s in sheets]
+    bounds = np.array([[v.min(axis=0), v.max(axis=0)] for v, _ in meshes])
+    lines = intersection_lines(meshes, bounds, clip_lower=clip_lower, clip_upper=clip_upper,
+                               tol=tol.intersect_distance, quantize=tol.quantize)
+    check_horizon_crossings(lines, sheets, sides, box, origin, tol)
+    lines, triple = insert_triple_points(lines, [s.to_uv for s in sheets], tol=tol.snap_distance)
+    rings = {k: s.rings(0.5 * s.length) for k, s in enumerate(sheets) if s.finite}
+    loops, tips = loop_lines(lines, rings, tol=tol.snap_distance)
+    loops = _keep_mesh_vertices(loops, sheets)
+    every = lines + loops
+    every = resample_lines(every, [min(sheets[a].length, sheets[b].length) for a, b in (l.pair for l in every)])
+    chains = well_chains(wells, well_lengths, meshes, box,
+                         accept=lambda k, points: kept_side(points, sides.get(k, []), sheets),
+                         names=[s.name for s in sheets], tol=tol)
+    return Network(every, len(lines), triple, tips, chains, meshes)
+
+
+def _keep_mesh_vertices(loops: list[Line], sheets) -> list[Line]:
+    """Loops of triangulated surfaces keep every input boundary vertex as a fixed node (boundary = "mesh")."""
+    out = []
+    for line in loops:
+        sheet = sheets[line.pair[0]]
+        if isinstance(sheet, MeshSheet):
+            keep = np.flatnonzero(sheet.is_boundary_vertex(line.points))
+            line = Line(line.pair, line.points, line.closed, np.union1d(line.fixed, keep).astype(np.int64))
+        out.append(line)
+    return out
+
+
+def check_horizon_crossings(lines: list[Line], sheets, sides: dict, box: Box, origin, tol: Tolerance) -> None:
+    """Refuse two horizons that cross inside the domain (on the kept sides of their bounding faults).
+
+    Raises
+    ------
+    IntersectionError
+        Naming both horizons and the first crossing point in model coordinates.
+    """
+    for line in lines:
+        a, b = (sheets[k] for k in line.pair)
+        if a.role == "horizon" and b.role == "horizon":
+            inside = box.contains(line.points, tol=-tol.snap_distance)
+            for k in line.pair:
+                inside &= kept_side(line.points, sides.get(k, []), sheets)
+            if np.any(inside):
+                where = line.points[np.flatnonzero(inside)[0]] + origin
+                raise IntersectionError(
+                    f"horizons {a.name!r} and {b.name!r} cross inside the domain near {where.round(2).tolist()}; "
+                    "where data is missing their extensions meet — add data there, or trim the domain box")

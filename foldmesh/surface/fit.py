@@ -1,0 +1,163 @@
+"""Stage 4 for one model surface: route it, bound it, unfold it and fit its lift.
+
+:func:`fit_surface` is the surface stage's one entry point: a triangulated
+source is meshed by its own triangles (:class:`MeshSheet`); a cloud is routed
+(:func:`foldmesh.surface.routing.choose`) to a PCA height field with a planar
+boundary (:class:`Sheet`) or to an Isomap unfolding (:class:`MappedSheet`).
+:func:`fault_blocks` then finds which faults bound each horizon patch.
+"""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+
+from foldmesh import boundary, unfold
+from foldmesh.datatypes import PointCloud, TriSurface
+from foldmesh.errors import SurfaceError
+from foldmesh.io.load import data_points
+from foldmesh.model import Box, Model, SurfaceSpec
+from foldmesh.surface import routing
+from foldmesh.surface.fitted import FittedSurface
+from foldmesh.surface.interpolate import fit_height, merge_duplicates
+from foldmesh.surface.mesh_sheet import MeshSheet
+from foldmesh.surface.sheet import Sheet
+from foldmesh.tol import Tolerance
+
+__all__ = ["fit_surface", "fault_blocks", "kept_side", "FAULT_BLOCK_SHARE"]
+
+log = logging.getLogger(__name__)
+
+#: A horizon whose data lie this much on one side of a wall-to-wall fault is a patch of one fault block.
+FAULT_BLOCK_SHARE = 0.98
+#: Points of a surface's data that decide which side of a fault it lies on (a sample is enough).
+SIDE_SAMPLE = 2000
+
+
+def fit_surface(spec: SurfaceSpec, data: PointCloud | TriSurface, *, model: Model, box: Box, origin,
+                tol: Tolerance) -> FittedSurface:
+    """Fit one surface of the model to its data (local coordinates).
+
+    Parameters
+    ----------
+    spec : SurfaceSpec
+    data : PointCloud or TriSurface
+        From :func:`foldmesh.io.load.load_surface`.
+    model : Model
+        For the surface's marker (its position in the model) and refine length.
+    box : Box
+        The domain in local coordinates.
+    origin : (3,) float
+        The local origin, for messages in model coordinates.
+    tol : Tolerance
+
+    Raises
+    ------
+    SurfaceError
+        The data lie entirely outside the domain, or cannot be bounded or fitted.
+    UnfoldError
+        No one-to-one parameterization was found.
+    """
+    pts = data_points(data)
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    if np.any(lo > np.asarray(box.upper)) or np.any(hi < np.asarray(box.lower)):
+        domain = model.domain
+        raise SurfaceError(f"surface {spec.name!r} lies entirely outside the domain box "
+                           f"{list(domain.lower) + list(domain.upper)} (its points span "
+                           f"{(lo + origin).round(3).tolist()} to {(hi + origin).round(3).tolist()}); check its "
+                           "coordinates (units, UTM zone, z up vs depth) or the domain")
+    marker = 1 + [s.name for s in model.surfaces].index(spec.name)
+    length = model.refine_length(spec)
+    if isinstance(data, TriSurface):
+        return _fit_mesh(spec, data, marker, length)
+    route = routing.choose(pts, unfold_method=spec.unfold, boundary_method=spec.boundary, name=spec.name, tol=tol)
+    if route["unfold"] == "isomap":
+        return routing.fit_folded(spec, pts, marker=marker, length=length, box=box, origin=origin, tol=tol,
+                                  decision=route)
+    return _fit_height_field(spec, pts, marker, length, route, tol)
+
+
+def _fit_mesh(spec: SurfaceSpec, data: TriSurface, marker: int, length: float) -> FittedSurface:
+    """A triangulated surface meshed by its own triangles inside its exact boundary loops."""
+    pts = data.vertices
+    frame, _ = unfold.parameterize(pts, method="pca")
+    loops = boundary.mesh_loops(pts, data.faces, name=spec.name)
+    sheet = MeshSheet.from_mesh(spec.name, marker, spec.role, pts, data.faces, loops, frame, length,
+                                unfold=spec.unfold)
+    edges = pts[data.faces] - pts[np.roll(data.faces, -1, axis=1)]
+    return FittedSurface(sheet, sheet.to_uv(sheet.loops[0]), unfold.planarity(pts), len(pts),
+                         float(np.median(np.linalg.norm(edges, axis=2))), "mesh",
+                         loops=tuple(len(loop) for loop in loops))
+
+
+def _fit_height_field(spec: SurfaceSpec, pts: np.ndarray, marker: int, length: float, route: dict,
+                      tol: Tolerance) -> FittedSurface:
+    """A height field over the PCA plane, bounded by a planar loop of its data."""
+    frame, uv = unfold.parameterize(pts, method="pca")
+    w = frame.to_local(pts)[:, 2]
+    # Duplicates distort every spacing estimate, so the merge radius comes from
+    # the mean density over the convex hull instead.
+    hull = uv[boundary.convex_loop(uv)] if len(uv) >= 3 else uv
+    density_spacing = np.sqrt(abs(boundary.loop_area(hull)) / len(uv)) if len(hull) >= 3 else 0.0
+    uv_m, w_m, dup = merge_duplicates(uv, w, radius=max(tol.duplicate_radius * density_spacing, tol.merge_distance))
+    if dup["merged"]:
+        log.info("surface %r: merged %d duplicate or near-duplicate point(s) (largest height spread %.3g)",
+                 spec.name, dup["merged"], dup["max_spread"])
+    height = fit_height(uv_m, w_m, method=spec.interpolation, smoothing=spec.smoothing, name=spec.name)
+    method = route["boundary"]
+    loop = routing.planar_loop(method, uv_m, frame.to_model(np.column_stack([uv_m, w_m])), spec.name)
+    loops = () if spec.extend else (frame.to_model(np.column_stack([uv_m[loop], height(uv_m[loop])])),)
+    sheet = Sheet(spec.name, marker, spec.role, frame, height, length, loops)
+    return FittedSurface(sheet, uv_m[loop], unfold.planarity(pts), len(pts), boundary.spacing(uv_m), method,
+                         dup["merged"], dup["max_spread"], route)
+
+
+def fault_blocks(model: Model, sheets, data) -> dict[int, list[tuple[int, float]]]:
+    """Which faults bound each surface, and on which side of each its data lie.
+
+    A surface bounded by a fault (a horizon patch of one fault block) is
+    extended across the fault and then clipped to its own side.  Given by
+    ``bounded_by`` in the model, else found: a horizon whose data lie
+    (:data:`FAULT_BLOCK_SHARE`) on one side of a fault that reaches the walls.
+
+    Parameters
+    ----------
+    model : Model
+    sheets : list
+        The fitted sheets, in model order.
+    data : list of PointCloud or TriSurface
+        Each surface's data, in model order.
+
+    Returns
+    -------
+    dict
+        Surface index -> ``[(fault index, side sign), ...]``.
+    """
+    index = {s.name: k for k, s in enumerate(sheets)}
+    out: dict[int, list[tuple[int, float]]] = {}
+    for k, spec in enumerate(model.surfaces):
+        if spec.bounded_by is not None:
+            candidates = [index[n] for n in spec.bounded_by]
+        elif spec.role == "horizon":
+            candidates = [j for j, s in enumerate(sheets) if s.role == "fault" and not s.finite and j != k]
+        else:
+            candidates = []
+        points = data_points(data[k])
+        sample = points[:: max(len(points) // SIDE_SAMPLE, 1)]
+        for j in candidates:
+            side = np.sign(sheets[j].offset(sample))
+            share = max(np.mean(side > 0), np.mean(side < 0))
+            if spec.bounded_by is not None or share >= FAULT_BLOCK_SHARE:
+                out.setdefault(k, []).append((j, 1.0 if np.mean(side > 0) >= 0.5 else -1.0))
+                log.info("surface %r is bounded by %r (%.1f %% of its data on one side)",
+                         spec.name, sheets[j].name, 100 * share)
+    return out
+
+
+def kept_side(points: np.ndarray, faults: list[tuple[int, float]], sheets) -> np.ndarray:
+    """Which of the (n, 3) points lie on the kept side of every bounding fault; shape (n,) bool."""
+    keep = np.ones(len(points), dtype=bool)
+    for j, sign in faults:
+        keep &= sheets[j].offset(points) * sign > 0
+    return keep

@@ -1,0 +1,40 @@
+"""Stage 8 for a model: its PLC tetrahedralized by the mesher the model asks for."""
+
+from __future__ import annotations
+
+from foldmesh.datatypes import PLC
+from foldmesh.geometry.sizing import max_tet_volume
+from foldmesh.model import MeshOptions
+from foldmesh.tol import Tolerance
+from foldmesh.volume.tetgen import tetrahedralize
+from foldmesh.volume.tetwild import tetrahedralize_tetwild
+
+__all__ = ["mesh_volume", "MESHER_NAMES"]
+
+#: ``[mesh] mesher`` -> the name shown to users.
+MESHER_NAMES = {"tetgen": "TetGen", "tetwild": "TetWild"}
+
+
+def mesh_volume(plc: PLC, options: MeshOptions, *, isolate: bool, tol: Tolerance):
+    """Tetrahedralize ``plc`` with TetGen (quality, markers, wells) or fTetWild (the cross-check).
+
+    Parameters
+    ----------
+    plc : PLC
+        Local coordinates.
+    options : MeshOptions
+        ``mesher``, ``refine_length``, ``max_radius_edge``, ``max_volume``, ``preserve_surfaces``.
+    isolate : bool
+        Run the mesher in a child process, so that an abort in it becomes a MeshingError.
+    tol : Tolerance
+
+    Returns
+    -------
+    VolumeMesh
+    """
+    if options.mesher == "tetwild":
+        return tetrahedralize_tetwild(plc, edge_length=options.refine_length, envelope=tol.envelope_distance,
+                                      isolate=isolate, snap=tol.quantize)
+    max_volume = options.max_volume or max_tet_volume(options.refine_length)
+    return tetrahedralize(plc, max_radius_edge=options.max_radius_edge, max_volume=max_volume,
+                          preserve_surfaces=options.preserve_surfaces, isolate=isolate, snap=tol.quantize)
