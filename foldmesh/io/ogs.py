@@ -27,7 +27,9 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["write_boundary_meshes", "safe_file_stem"]
+from foldmesh.io.vtu import VTK_TRIANGLE, unstructured_grid
+
+__all__ = ["write_boundary_meshes", "safe_file_stem", "surface_file_stems"]
 
 _UNSAFE = re.compile(r"[^A-Za-z0-9_.+-]")
 
@@ -70,8 +72,6 @@ def write_boundary_meshes(directory, points: np.ndarray, material_ids: np.ndarra
     list of Path
         The files written, in marker order.
     """
-    from foldmesh.io.output import VTK_TRIANGLE, _grid
-
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     stems = surface_file_stems({int(m): surface_names.get(int(m), f"surface_{int(m)}")
@@ -81,7 +81,7 @@ def write_boundary_meshes(directory, points: np.ndarray, material_ids: np.ndarra
         sel = np.flatnonzero(facet_markers == marker)
         nodes = sides.nodes[sel]
         bulk_nodes, local = np.unique(nodes, return_inverse=True)
-        grid = _grid(points[bulk_nodes], local.reshape(-1, 3), VTK_TRIANGLE)
+        grid = unstructured_grid(points[bulk_nodes], local.reshape(-1, 3), VTK_TRIANGLE)
         grid.point_data["bulk_node_ids"] = bulk_nodes.astype(np.uint64)
         bulk = sides.bulk[sel]
         grid.cell_data["bulk_element_ids"] = bulk.astype(np.uint64)

@@ -1,8 +1,9 @@
-"""Writers of the simulators' contract: mesh.vtu, surfaces.vtu, summary.json, and the export formats.
+"""The output folder of a run: mesh.vtu, surfaces.vtu (:mod:`foldmesh.io.vtu`), summary.json, the export formats.
 
 All files of one run are first written into a hidden temporary folder next
-to their destination and then renamed into place, so a failed run leaves no
-partial output files.
+to their destination and then renamed into place (:func:`staging_folder`,
+:func:`move_into_place`), so a failed run leaves no partial output files;
+the reports write their pages the same way.
 """
 
 from __future__ import annotations
@@ -13,55 +14,18 @@ import os
 import shutil
 import tempfile
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
 
-__all__ = ["write_result", "write_mesh_vtu", "write_surfaces_vtu", "write_wells_vtu", "EXPORTERS", "Export"]
+from foldmesh.errors import InputError
+from foldmesh.io.ogs import surface_file_stems, write_boundary_meshes
+from foldmesh.io.vtu import write_mesh_vtu, write_surfaces_vtu, write_wells_vtu
 
-VTK_TETRA = 10
-VTK_TRIANGLE = 5
-VTK_LINE = 3
-
-
-def _grid(points: np.ndarray, cells: np.ndarray, cell_type: int):
-    import pyvista as pv
-
-    n = cells.shape[1]
-    connectivity = np.hstack([np.full((len(cells), 1), n), cells]).astype(np.int64).ravel()
-    return pv.UnstructuredGrid(connectivity, np.full(len(cells), cell_type, dtype=np.uint8), points)
-
-
-def _names_field(grid, key: str, mapping: dict[int, str]) -> None:
-    # One int32 field array per name ("Material:Reservoir" = [2]): string arrays
-    # would be neater, but meshio cannot read VTU files that contain them.
-    for ident, name in sorted(mapping.items()):
-        grid.field_data[f"{key}:{name}"] = np.array([ident], dtype=np.int32)
-
-
-def write_mesh_vtu(path, points, tets, material_ids, material_names: dict[int, str]) -> None:
-    """Tetrahedra with the int32 cell array ``MaterialIDs`` (as OpenGeoSys reads it)."""
-    grid = _grid(points, tets, VTK_TETRA)
-    grid.cell_data["MaterialIDs"] = np.asarray(material_ids, dtype=np.int32)
-    _names_field(grid, "Material", material_names)
-    grid.save(str(path), binary=True)
-
-
-def write_surfaces_vtu(path, points, faces, facet_markers, face_tets, surface_names: dict[int, str]) -> None:
-    """Marked triangles with ``FacetMarkers`` (int32) and ``bulk_element_ids`` (uint64, adjacent tet).
-
-    ``opposite_element_ids`` (int64) holds the tetrahedron on the other side of
-    an internal face, -1 on the domain boundary.
-    """
-    face_tets = np.asarray(face_tets, dtype=np.int64)
-    first = np.where(face_tets[:, 0] >= 0, face_tets[:, 0], face_tets[:, 1])
-    other = np.where(face_tets[:, 0] >= 0, face_tets[:, 1], -1)
-    grid = _grid(points, faces, VTK_TRIANGLE)
-    grid.cell_data["FacetMarkers"] = np.asarray(facet_markers, dtype=np.int32)
-    grid.cell_data["bulk_element_ids"] = first.astype(np.uint64)
-    grid.cell_data["opposite_element_ids"] = other
-    _names_field(grid, "Surface", surface_names)
-    grid.save(str(path), binary=True)
+__all__ = ["write_result", "write_mesh_vtu", "write_surfaces_vtu", "write_wells_vtu", "EXPORTERS", "Export",
+           "staging_folder", "move_into_place", "write_json"]
 
 
 def write_result(result, outdir, *, formats=("vtu",)) -> list[Path]:
@@ -85,9 +49,7 @@ def write_result(result, outdir, *, formats=("vtu",)) -> list[Path]:
     """
     chosen = _formats(formats)
     outdir = Path(outdir)
-    outdir.mkdir(parents=True, exist_ok=True)
-    staging = Path(tempfile.mkdtemp(prefix=".foldmesh-", dir=outdir))
-    try:
+    with staging_folder(outdir) as staging:
         files, timings = [], {}
         job = Export(result)
         for name in chosen:
@@ -98,15 +60,11 @@ def write_result(result, outdir, *, formats=("vtu",)) -> list[Path]:
         summary["files"] = files + ["summary.json"]
         summary["export"] = {"formats": list(chosen), "timings_s": timings,
                              "bytes": {f: (staging / f).stat().st_size for f in files}}
-        (staging / "summary.json").write_text(json.dumps(summary, indent=2, default=_json_default))
-        return _move_into_place(staging, outdir, summary["files"])
-    finally:
-        shutil.rmtree(staging, ignore_errors=True)
+        write_json(staging / "summary.json", summary)
+        return move_into_place(staging, outdir, summary["files"], stale=_OUTPUTS)
 
 
 def _formats(formats) -> list[str]:
-    from foldmesh.errors import InputError
-
     if isinstance(formats, str):
         formats = [formats]
     unknown = sorted(set(formats) - set(EXPORTERS))
@@ -120,22 +78,54 @@ def _formats(formats) -> list[str]:
 _OUTPUTS = ("mesh.exo", "mesh.msh", "ogs", "surfaces", "wells.vtu")
 
 
-def _move_into_place(staging: Path, outdir: Path, files: list[str]) -> list[Path]:
-    # Folders of per-surface files are swapped whole (the old one is left in
-    # staging and removed with it); single files are renamed over the old ones.
-    folders = sorted({f.split("/", 1)[0] for f in files if "/" in f})
-    for folder in folders:
-        if (outdir / folder).is_dir():
-            os.replace(outdir / folder, staging / f".old-{folder}")
-        os.replace(staging / folder, outdir / folder)
-    for name in files:
-        if "/" not in name:
-            os.replace(staging / name, outdir / name)
-    tops = {f.split("/", 1)[0] for f in files}
-    for name in _OUTPUTS:
+@contextmanager
+def staging_folder(outdir) -> Iterator[Path]:
+    """A hidden temporary folder inside ``outdir`` (created if missing), removed on exit with what it still holds.
+
+    Files are written into it and then renamed into place with
+    :func:`move_into_place`, so a failed run leaves no partial output files.
+    """
+    outdir = Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    staging = Path(tempfile.mkdtemp(prefix=".foldmesh-", dir=outdir))
+    try:
+        yield staging
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+
+
+def move_into_place(staging: Path, outdir: Path, files: list[str], *, stale=()) -> list[Path]:
+    """Rename what ``files`` names from ``staging`` into ``outdir``; returns the paths in ``outdir``.
+
+    Parameters
+    ----------
+    staging : Path
+        From :func:`staging_folder` on ``outdir``.
+    outdir : Path
+    files : list of str
+        Relative names; ``"ogs/a.vtu"`` moves the whole folder ``ogs``, which
+        replaces an older ``outdir/ogs`` whole (so a folder never mixes two
+        runs), a single file is renamed over the old one.
+    stale : sequence of str
+        Top-level names of earlier outputs that are removed when this run
+        does not write them.
+    """
+    outdir = Path(outdir)
+    tops = list(dict.fromkeys(f.split("/", 1)[0] for f in files))
+    for name in tops:
+        if (outdir / name).is_dir():
+            # The old folder is left in staging and removed with it.
+            os.replace(outdir / name, staging / f".old-{name}")
+        os.replace(staging / name, outdir / name)
+    for name in stale:
         if name not in tops and (outdir / name).exists():
             os.replace(outdir / name, staging / f".old-{name}")
     return [outdir / f for f in files]
+
+
+def write_json(path, data) -> None:
+    """``data`` as indented JSON; numpy scalars and arrays become numbers and lists, paths strings."""
+    Path(path).write_text(json.dumps(data, indent=2, default=_json_default))
 
 
 # --- exporters: each writes into the staging folder and returns the relative file names --------
@@ -170,21 +160,6 @@ def export_vtu(job: Export, staging: Path) -> list[str]:
     return ["mesh.vtu", "surfaces.vtu", "wells.vtu"]
 
 
-def write_wells_vtu(path, points, segments: dict[str, np.ndarray]) -> None:
-    """Well segments as lines on the mesh nodes: cell array ``WellIDs`` (int32, 0.. in order).
-
-    The points are all mesh nodes, so a line's point ids are mesh node ids;
-    field data ``Well:<name>`` = ``[id]`` names them.
-    """
-    names = list(segments)
-    cells = np.vstack([segments[n] for n in names])
-    ids = np.concatenate([np.full(len(segments[n]), k, dtype=np.int32) for k, n in enumerate(names)])
-    grid = _grid(points, cells, VTK_LINE)
-    grid.cell_data["WellIDs"] = ids
-    _names_field(grid, "Well", dict(enumerate(names)))
-    grid.save(str(path), binary=True)
-
-
 def export_exodus(job: Export, staging: Path) -> list[str]:
     """``mesh.exo``: element block per material, side set per surface, node set per well."""
     from foldmesh.io.exodus import write_exodus
@@ -215,8 +190,6 @@ def export_gmsh(job: Export, staging: Path) -> list[str]:
 
 def export_ogs(job: Export, staging: Path) -> list[str]:
     """``ogs/<surface>.vtu``: OpenGeoSys boundary meshes with bulk node, element and face ids."""
-    from foldmesh.io.ogs import write_boundary_meshes
-
     result = job.result
     paths = write_boundary_meshes(staging / "ogs", result.points, result.material_ids, result.facet_markers,
                                   job.sides, result.surface_names)
@@ -226,7 +199,6 @@ def export_ogs(job: Export, staging: Path) -> list[str]:
 def _export_triangles(extension: str):
     def export(job: Export, staging: Path) -> list[str]:
         from foldmesh.io.extract import surface_triangles, write_triangles
-        from foldmesh.io.ogs import surface_file_stems
 
         result = job.result
         (staging / "surfaces").mkdir(exist_ok=True)
