@@ -1,8 +1,12 @@
-"""Stage 10: reports — the facts of a mesh, TetGen against TetWild, self-contained HTML pages."""
+"""Stage 10: reports — the facts of a mesh, TetGen against TetWild, self-contained HTML pages.
 
-from foldmesh.report.compare import VOLUME_TOLERANCE, Comparison, compare, write_comparison
+The report renders facts it is given; running the meshers belongs to the
+pipeline (:func:`foldmesh.pipeline.compare`).
+"""
+
+from foldmesh.report.compare import COMPARED, VOLUME_TOLERANCE, Comparison, compare_meshes, write_comparison
 from foldmesh.report.facts import boundary_distance, mesh_facts
-from foldmesh.report.single import read_mesh_folder, write_report
+from foldmesh.report.single import MeshFolder, read_mesh_folder, write_report
 
-__all__ = ["compare", "Comparison", "write_comparison", "write_report", "read_mesh_folder", "mesh_facts",
-           "boundary_distance", "VOLUME_TOLERANCE"]
+__all__ = ["compare_meshes", "Comparison", "write_comparison", "write_report", "read_mesh_folder", "MeshFolder",
+           "mesh_facts", "boundary_distance", "VOLUME_TOLERANCE", "COMPARED"]

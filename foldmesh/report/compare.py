@@ -1,45 +1,62 @@
-"""TetGen against TetWild on the same PLC: ``foldmesh compare MODEL.toml -o OUT/``.
+"""TetGen against TetWild on the same PLC: the facts of the two meshes and the comparison page.
 
-The model is meshed twice, once per mesher.  Stages 1-7 (load to assembled
-PLC) are deterministic — the input is snapped to a scale-relative grid — so
-both runs mesh the identical PLC; :func:`compare` checks that it is (``plc.identical``
-in ``compare.json``) rather than refactoring the pipeline to share it.  They
-take well under a second on the demo, against tens of seconds for TetWild.
-A model with wells is meshed by TetWild without them (it cannot keep them as
-edges), so its PLC then differs by the wells' vertices.
+:func:`foldmesh.pipeline.compare` meshes a model once per mesher; this
+module is given both results and only measures and renders them:
+:func:`compare_meshes` builds the facts written to ``compare.json``,
+:func:`write_comparison` writes ``report.html``, ``compare.json`` and both
+meshes.  Stages 1-7 (load to assembled PLC) are deterministic — the input is
+snapped to a scale-relative grid — so both runs mesh the identical PLC;
+:func:`compare_meshes` checks that it is (``plc.identical`` in
+``compare.json``).  A model with wells is meshed by TetWild without them (it
+cannot keep them as edges), so its PLC then differs by the wells' vertices.
 """
 
 from __future__ import annotations
 
 import datetime
-import json
-import os
-import shutil
-import tempfile
-import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from foldmesh.datatypes import TetMesh
+from foldmesh.geometry.quality import tet_volumes
+from foldmesh.io.output import move_into_place, staging_folder, write_json
 from foldmesh.report import html
-from foldmesh.report.facts import METRICS, boundary_distance, histogram_edges, mesh_facts
-from foldmesh.report.sections import MeshData, histogram_section, quality_section, render_all, views_section
+from foldmesh.report.facts import METRICS, boundary_distance, histogram_edges, mesh_facts, quality_arrays
+from foldmesh.report.sections import histogram_section, quality_section, render_all, views_section
 from foldmesh.tol import Tolerance
+from foldmesh.volume.regions import locate_points
 
-__all__ = ["compare", "Comparison", "write_comparison", "VOLUME_TOLERANCE", "COMPARED"]
+__all__ = ["compare_meshes", "Comparison", "write_comparison", "comparison_page", "VOLUME_TOLERANCE", "COMPARED"]
 
 VOLUME_TOLERANCE = 0.005  # largest relative difference of per-material volumes that counts as agreement
+#: Mesher key ([mesh] mesher) -> label in the report, in the order they are run.
 COMPARED = {"tetgen": "TetGen", "tetwild": "TetWild"}
 
 
-@dataclass
+@dataclass(frozen=True, eq=False)
 class Comparison:
-    """Both meshes and the facts written to ``compare.json`` (:attr:`data`)."""
+    """Both meshed results, their quality measures and the facts written to ``compare.json``.
+
+    Attributes
+    ----------
+    results : dict
+        Mesher key -> :class:`~foldmesh.pipeline.MeshResult`.
+    quality : dict
+        Label (:data:`COMPARED`) -> :func:`~foldmesh.report.facts.quality_arrays` of its mesh.
+    data : dict
+        The facts.
+    """
 
     results: dict
-    meshes: dict[str, MeshData]
+    quality: dict[str, dict[str, np.ndarray]]
     data: dict
+
+    @property
+    def meshes(self) -> dict[str, TetMesh]:
+        """Label -> mesh."""
+        return {COMPARED[k]: r.mesh for k, r in self.results.items()}
 
     @property
     def agree(self) -> bool:
@@ -47,57 +64,33 @@ class Comparison:
         return bool(self.data["volumes_agree"])
 
 
-def compare(model, *, progress=None, isolate: bool = True) -> Comparison:
-    """Mesh ``model`` with TetGen and with TetWild and compare the two meshes.
+def compare_meshes(model, results: dict, *, run_times: dict[str, float]) -> Comparison:
+    """The facts of a model meshed by TetGen and by TetWild, side by side.
 
     Parameters
     ----------
     model : Model
-    progress : callable, optional
-        ``progress(stage, message)``, as for :func:`foldmesh.mesh`; stages are
-        prefixed with the mesher.
-    isolate : bool
-        Run the meshers in child processes.
+        The model as given (TetWild's run leaves out its wells).
+    results : dict
+        ``"tetgen"`` and ``"tetwild"`` -> MeshResult.
+    run_times : dict
+        Mesher key -> wall-clock seconds of its run.
 
     Returns
     -------
     Comparison
     """
     from foldmesh import __version__
-    from foldmesh.pipeline import mesh
 
-    results, wall = {}, {}
-    for key, label in COMPARED.items():
-        step = (lambda s, m, label=label: progress(f"{label} {s}", m)) if progress else None
-        # fTetWild cannot keep wells as edges: it meshes the model without them.
-        variant = replace(model, mesh=replace(model.mesh, mesher=key), wells=() if key == "tetwild" else model.wells)
-        start = time.perf_counter()
-        results[key] = mesh(variant, progress=step, isolate=isolate)
-        wall[key] = time.perf_counter() - start
-    if progress:
-        progress("compare", "volumes, areas, quality and distances to the PLC")
-    meshes = {COMPARED[k]: MeshData.from_result(r) for k, r in results.items()}
     tol = Tolerance(scale=model.domain.diagonal)
-    plc = results["tetgen"].plc
-    other = results["tetwild"].plc
+    plc, other = results["tetgen"].plc, results["tetwild"].plc
     identical = bool(np.array_equal(plc.vertices[plc.triangles], other.vertices[other.triangles])
                      and np.array_equal(plc.markers, other.markers))
-    edges = {m: histogram_edges(m, [d.quality[m] for d in meshes.values()]) for m in METRICS}
-    per = {}
-    for key, result in results.items():
-        d = meshes[COMPARED[key]]
-        facts = mesh_facts(d.points, d.tets, d.material_ids, d.faces, d.facet_markers,
-                           material_names=d.material_names, surface_names=d.surface_names,
-                           quality=d.quality, edges=edges)
-        facts["counts"]["compartments"] = result.summary["counts"]["compartments"]
-        facts["boundary_distance"] = boundary_distance(d.points, d.faces, plc.vertices, plc.triangles,
-                                                       scale=tol.scale)
-        facts["run_time_s"] = round(wall[key], 4)
-        facts["timings_s"] = result.summary["timings_s"]
-        facts["checks"] = result.summary["checks"]
-        facts["warnings"] = result.summary["warnings"]
-        per[key] = facts
-    match = _match_materials(meshes["TetGen"], meshes["TetWild"])
+    quality = {COMPARED[k]: quality_arrays(r.mesh.points, r.mesh.tets) for k, r in results.items()}
+    edges = {m: histogram_edges(m, [q[m] for q in quality.values()]) for m in METRICS}
+    per = {key: _mesher_facts(result, quality[COMPARED[key]], edges, plc, run_times[key], tol)
+           for key, result in results.items()}
+    match = _match_materials(results["tetgen"].mesh, results["tetwild"].mesh)
     materials = _material_rows(per["tetgen"], per["tetwild"], match)
     largest = max((abs(m["relative_difference"]) for m in materials), default=0.0)
     data = {
@@ -117,14 +110,27 @@ def compare(model, *, progress=None, isolate: bool = True) -> Comparison:
         "max_relative_volume_difference": largest,
         "volumes_agree": bool(largest <= VOLUME_TOLERANCE and all(m["matched"] for m in materials)),
     }
-    return Comparison(results, meshes, data)
+    return Comparison(results, quality, data)
+
+
+def _mesher_facts(result, quality, edges, plc, run_time: float, tol: Tolerance) -> dict:
+    """One mesher's facts: those of its mesh, its distance to the PLC, and what its run recorded."""
+    facts = mesh_facts(result.mesh, material_names={m["material_id"]: m["name"] for m in result.materials},
+                       surface_names=result.surface_names, quality=quality, edges=edges)
+    facts["counts"]["compartments"] = result.summary["counts"]["compartments"]
+    facts["boundary_distance"] = boundary_distance(result.mesh.points, result.mesh.faces, plc.vertices,
+                                                   plc.triangles, scale=tol.scale)
+    facts["run_time_s"] = round(run_time, 4)
+    for key in ("timings_s", "checks", "warnings"):
+        facts[key] = result.summary[key]
+    return facts
 
 
 def _difference(a: float, b: float) -> dict:
     return {"tetgen": a, "tetwild": b, "relative_difference": (b - a) / a if a else float("nan")}
 
 
-def _match_materials(tetgen: MeshData, tetwild: MeshData) -> dict[int, int]:
+def _match_materials(tetgen: TetMesh, tetwild: TetMesh) -> dict[int, int]:
     """TetGen material id of each TetWild material, found by location.
 
     Seeded units have the same ids in both meshes, but the fresh ids of
@@ -132,9 +138,6 @@ def _match_materials(tetgen: MeshData, tetwild: MeshData) -> dict[int, int]:
     TetWild material is looked up in the TetGen mesh at the centroid of its
     largest tetrahedron (well inside: its inradius exceeds TetWild's envelope).
     """
-    from foldmesh.geometry.quality import tet_volumes
-    from foldmesh.volume import locate_points
-
     vols = tet_volumes(tetwild.points, tetwild.tets)
     ids = np.unique(tetwild.material_ids)
     # Largest tetrahedron of each material: sort by (material, volume) and take each group's last.
@@ -185,33 +188,16 @@ def write_comparison(comparison: Comparison, outdir, *, progress=None) -> list[P
     outdir = Path(outdir)
     if progress:
         progress("render", "rendering views of both meshes (off-screen)")
-    views = render_all(comparison.meshes)
+    views = render_all(comparison.meshes, comparison.quality)
     if progress:
         progress("write", f"writing {outdir}")
     page = comparison_page(comparison, views)
-    outdir.mkdir(parents=True, exist_ok=True)
-    staging = Path(tempfile.mkdtemp(prefix=".foldmesh-", dir=outdir))
-    try:
+    with staging_folder(outdir) as staging:
         for key, result in comparison.results.items():
             result.write(staging / key)
-        (staging / "compare.json").write_text(json.dumps(comparison.data, indent=2, default=_json_default))
+        write_json(staging / "compare.json", comparison.data)
         (staging / "report.html").write_text(page, encoding="utf-8")
-        names = list(comparison.results) + ["compare.json", "report.html"]
-        for name in names:
-            if (outdir / name).is_dir():
-                os.replace(outdir / name, staging / f".old-{name}")
-            os.replace(staging / name, outdir / name)
-        return [outdir / n for n in names]
-    finally:
-        shutil.rmtree(staging, ignore_errors=True)
-
-
-def _json_default(value):
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    raise TypeError(f"cannot write {type(value).__name__} to JSON")
+        return move_into_place(staging, outdir, [*comparison.results, "compare.json", "report.html"])
 
 
 def comparison_page(comparison: Comparison, views: dict) -> str:

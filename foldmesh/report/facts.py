@@ -1,18 +1,20 @@
 """The facts a report shows about one tetrahedral mesh, as plain JSON-ready data.
 
-Everything here is a function of arrays (points, tets, material ids, marked
-faces), so a mesh just produced by :func:`foldmesh.mesh` and one read back
-from ``mesh.vtu`` / ``surfaces.vtu`` give the same numbers.
+Everything here is a function of a :class:`~foldmesh.datatypes.TetMesh` (or
+of arrays), so a mesh just produced by :func:`foldmesh.mesh` and one read
+back from ``mesh.vtu`` / ``surfaces.vtu`` give the same numbers.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from foldmesh.datatypes import TetMesh
 from foldmesh.geometry.proximity import closest_on_triangles
 from foldmesh.geometry.quality import aspect_ratio, dihedral_angles, radius_edge_ratio, statistics, tet_volumes
+from foldmesh.plc.checks import triangle_areas
 
-__all__ = ["METRICS", "quality_arrays", "mesh_facts", "histogram", "boundary_distance", "triangle_areas"]
+__all__ = ["METRICS", "quality_arrays", "mesh_facts", "histogram", "histogram_edges", "boundary_distance"]
 
 # metric key -> (label, fixed histogram range or None, "larger is worse")
 METRICS = {
@@ -20,12 +22,6 @@ METRICS = {
     "min_dihedral_deg": ("minimum dihedral angle (deg)", (0.0, 72.0), False),
     "aspect_ratio": ("aspect ratio L_max / (2 sqrt 6 r_in)", None, True),
 }
-
-
-def triangle_areas(points: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    """Areas of (k, 3) triangles, shape (k,)."""
-    p = points[faces]
-    return 0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1)
 
 
 def quality_arrays(points: np.ndarray, tets: np.ndarray) -> dict[str, np.ndarray]:
@@ -59,11 +55,7 @@ def histogram_edges(metric: str, arrays, bins: int = 40) -> np.ndarray:
 
 
 def mesh_facts(
-    points: np.ndarray,
-    tets: np.ndarray,
-    material_ids: np.ndarray,
-    faces: np.ndarray,
-    facet_markers: np.ndarray,
+    mesh: TetMesh,
     *,
     material_names: dict[int, str],
     surface_names: dict[int, str],
@@ -74,12 +66,7 @@ def mesh_facts(
 
     Parameters
     ----------
-    points : (n, 3) float
-    tets : (m, 4) int
-    material_ids : (m,) int
-    faces : (k, 3) int
-        Marked triangles.
-    facet_markers : (k,) int
+    mesh : TetMesh
     material_names, surface_names : dict
         Id -> name.
     quality : dict, optional
@@ -94,8 +81,8 @@ def mesh_facts(
         ``surfaces`` (marker, name, triangles, area), ``quality`` (per metric:
         min / mean / p99 / max and ``histogram``).
     """
-    material_ids = np.asarray(material_ids)
-    facet_markers = np.asarray(facet_markers)
+    points, tets, faces = mesh.points, mesh.tets, mesh.faces
+    material_ids, facet_markers = mesh.material_ids, mesh.facet_markers
     vols = tet_volumes(points, tets)
     areas = triangle_areas(points, faces)
     quality = quality if quality is not None else quality_arrays(points, tets)

@@ -13,6 +13,9 @@ import os
 
 import numpy as np
 
+from foldmesh.datatypes import TetMesh
+from foldmesh.io.vtu import VTK_TETRA, VTK_TRIANGLE, unstructured_grid
+
 __all__ = ["render_views", "VIEWS"]
 
 # view key -> caption
@@ -24,9 +27,6 @@ VIEWS = {
              "in red inside the outline",
 }
 
-VTK_TETRA, VTK_TRIANGLE = 10, 5
-
-
 def _pyvista():
     if not os.environ.get("DISPLAY"):
         # Straight to EGL instead of first failing (and warning) on a missing X server.
@@ -34,12 +34,6 @@ def _pyvista():
     import pyvista as pv
 
     return pv
-
-
-def _grid(pv, points, cells, cell_type):
-    n = cells.shape[1]
-    connectivity = np.hstack([np.full((len(cells), 1), n), cells]).astype(np.int64).ravel()
-    return pv.UnstructuredGrid(connectivity, np.full(len(cells), cell_type, dtype=np.uint8), points)
 
 
 def _png(image: np.ndarray) -> bytes:
@@ -59,12 +53,7 @@ def _camera(plotter, bounds, elevation: float):
 
 
 def render_views(
-    points: np.ndarray,
-    tets: np.ndarray,
-    material_ids: np.ndarray,
-    faces: np.ndarray,
-    facet_markers: np.ndarray,
-    internal: np.ndarray,
+    mesh: TetMesh,
     *,
     min_dihedral: np.ndarray,
     id_range: tuple[int, int] | None = None,
@@ -76,13 +65,8 @@ def render_views(
 
     Parameters
     ----------
-    points : (n, 3) float
-    tets : (m, 4) int
-    material_ids : (m,) int
-    faces : (k, 3) int
-    facet_markers : (k,) int
-    internal : (k,) bool
-        Faces with a tetrahedron on both sides (internal surfaces).
+    mesh : TetMesh
+        Its faces with a tetrahedron on both sides are the internal surfaces.
     min_dihedral : (m,) float
         Minimum dihedral angle of each tetrahedron, degrees; picks the worst elements.
     id_range, marker_range : (int, int), optional
@@ -98,10 +82,13 @@ def render_views(
         View key -> PNG bytes.
     """
     pv = _pyvista()
+    points, tets, material_ids, faces, facet_markers = (mesh.points, mesh.tets, mesh.material_ids, mesh.faces,
+                                                        mesh.facet_markers)
+    internal = np.all(mesh.face_tets >= 0, axis=1)
     # Render around the model's centre: VTK's float32 pipeline would waste digits on UTM offsets.
     center = 0.5 * (points.min(axis=0) + points.max(axis=0))
     local = points - center
-    grid = _grid(pv, local, tets, VTK_TETRA)
+    grid = unstructured_grid(local, tets, VTK_TETRA)
     grid.cell_data["MaterialIDs"] = np.asarray(material_ids, dtype=np.int32)
     ids = id_range or (int(material_ids.min()), int(material_ids.max()))
     if marker_range is None:
@@ -131,7 +118,7 @@ def render_views(
             plotter.add_mesh(back, show_edges=True, edge_color="#333333", line_width=0.4, **mat_style)
         _finish(plotter, bounds)
         plotter.subplot(0, 1)
-        surf = _grid(pv, local, faces[internal], VTK_TRIANGLE)
+        surf = unstructured_grid(local, faces[internal], VTK_TRIANGLE)
         surf.cell_data["FacetMarkers"] = np.asarray(facet_markers[internal], dtype=np.int32)
         if surf.n_cells:
             plotter.add_mesh(surf, scalars="FacetMarkers", cmap="Set2", clim=(marks[0] - 0.5, marks[1] + 0.5),

@@ -8,19 +8,38 @@ and surface tables, quality statistics and histograms, rendered views.
 from __future__ import annotations
 
 import json
-import os
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from foldmesh.datatypes import TetMesh
 from foldmesh.errors import InputError
+from foldmesh.io.output import move_into_place, staging_folder
+from foldmesh.io.vtu import VTK_TETRA, VTK_TRIANGLE
 from foldmesh.report import html
-from foldmesh.report.facts import mesh_facts
-from foldmesh.report.sections import MeshData, histogram_section, quality_section, render_all, views_section
+from foldmesh.report.facts import mesh_facts, quality_arrays
+from foldmesh.report.sections import histogram_section, quality_section, render_all, views_section
 
-__all__ = ["read_mesh_folder", "write_report"]
+__all__ = ["MeshFolder", "read_mesh_folder", "write_report"]
 
-VTK_TETRA, VTK_TRIANGLE = 10, 5
+
+@dataclass(frozen=True, eq=False)
+class MeshFolder:
+    """What a ``foldmesh mesh`` output folder holds: the mesh, the names of its ids, and summary.json.
+
+    Parameters
+    ----------
+    mesh : TetMesh
+    material_names, surface_names : dict
+        Material id / facet marker -> name.
+    summary : dict
+    """
+
+    mesh: TetMesh
+    material_names: dict[int, str]
+    surface_names: dict[int, str]
+    summary: dict
 
 
 def _names(field_data, key: str) -> dict[int, str]:
@@ -29,7 +48,7 @@ def _names(field_data, key: str) -> dict[int, str]:
             for name in field_data.keys() if name.startswith(prefix)}
 
 
-def read_mesh_folder(folder) -> tuple[MeshData, dict]:
+def read_mesh_folder(folder) -> MeshFolder:
     """The mesh and summary of a ``foldmesh mesh`` output folder.
 
     Raises
@@ -62,10 +81,9 @@ def read_mesh_folder(folder) -> tuple[MeshData, dict]:
     faces = surfaces.cells_dict.get(VTK_TRIANGLE, np.zeros((0, 3), dtype=np.int64))
     first = np.asarray(surfaces.cell_data.get("bulk_element_ids", np.full(len(faces), -1)), dtype=np.int64)
     other = np.asarray(surfaces.cell_data.get("opposite_element_ids", np.full(len(faces), -1)), dtype=np.int64)
-    data = MeshData(points, cells[VTK_TETRA], volume.cell_data["MaterialIDs"], faces,
-                    surfaces.cell_data["FacetMarkers"], np.column_stack([first, other]),
-                    _names(volume.field_data, "Material"), _names(surfaces.field_data, "Surface"))
-    return data, summary
+    mesh = TetMesh(points, cells[VTK_TETRA], volume.cell_data["MaterialIDs"], faces, surfaces.cell_data["FacetMarkers"],
+                   np.column_stack([first, other]))
+    return MeshFolder(mesh, _names(volume.field_data, "Material"), _names(surfaces.field_data, "Surface"), summary)
 
 
 def write_report(folder, *, progress=None) -> Path:
@@ -73,22 +91,19 @@ def write_report(folder, *, progress=None) -> Path:
     folder = Path(folder)
     if progress:
         progress("read", f"reading {folder}")
-    mesh, summary = read_mesh_folder(folder)
+    found = read_mesh_folder(folder)
     if progress:
         progress("facts", "volumes, areas and element quality")
-    facts = mesh_facts(mesh.points, mesh.tets, mesh.material_ids, mesh.faces, mesh.facet_markers,
-                       material_names=mesh.material_names, surface_names=mesh.surface_names, quality=mesh.quality)
+    quality = quality_arrays(found.mesh.points, found.mesh.tets)
+    facts = mesh_facts(found.mesh, material_names=found.material_names, surface_names=found.surface_names,
+                       quality=quality)
     if progress:
         progress("render", "rendering views (off-screen)")
-    views = render_all({"mesh": mesh})
-    page = _page(facts, summary, views)
-    tmp = folder / f".report-{os.getpid()}.html"
-    try:
-        tmp.write_text(page, encoding="utf-8")
-        os.replace(tmp, folder / "report.html")
-    finally:
-        tmp.unlink(missing_ok=True)
-    return folder / "report.html"
+    views = render_all({"mesh": found.mesh}, {"mesh": quality})
+    page = _page(facts, found.summary, views)
+    with staging_folder(folder) as staging:
+        (staging / "report.html").write_text(page, encoding="utf-8")
+        return move_into_place(staging, folder, ["report.html"])[0]
 
 
 def _page(facts: dict, summary: dict, views: dict) -> str:

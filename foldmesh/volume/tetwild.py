@@ -36,6 +36,7 @@ from foldmesh.datatypes import PLC
 from foldmesh.errors import MeshingError
 from foldmesh.geometry.proximity import closest_on_triangles
 from foldmesh.geometry.quality import tet_volumes
+from foldmesh.plc.checks import triangle_areas
 from foldmesh.volume import tetwild_worker
 from foldmesh.volume.child import run_worker
 from foldmesh.volume.volume_mesh import VolumeMesh
@@ -154,7 +155,7 @@ def recover_regions(
     open_ = two & ~on_plc
     graph = coo_matrix((np.ones(int(open_.sum())), (pair[open_, 0], pair[open_, 1])), shape=(len(tets),) * 2)
     _, labels = connected_components(graph, directed=False)
-    areas = _areas(points, unique_faces)
+    areas = triangle_areas(points, unique_faces)
     labels, merged = _merge_thin(labels, pair, on_plc, areas, vols, distance)
     outside = np.unique(labels[pair[~two & ~on_plc, 0]])
     inside = ~np.isin(labels, outside)
@@ -210,11 +211,6 @@ def _face_pairs(tets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     two = counts == 2
     pair[two, 1] = owners[order[starts[two] + 1]]
     return faces[first], pair
-
-
-def _areas(points: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    p = points[faces]
-    return 0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1)
 
 
 def _on_plc(points, faces, plc_vertices, plc_triangles, plc_markers, distance):
