@@ -1,21 +1,30 @@
 """The model: what the user asks foldmesh to mesh.
 
 A model is read from a TOML file (see ``DESIGN.md``) by :func:`load_model`, or
-built in Python from the dataclasses below.  Validation happens here, once:
-unknown keys are listed with the allowed ones, wrong types and values say what
-was expected, and source paths are resolved against the model file.
+built in Python from the dataclasses below.  Validation happens in one place,
+the ``__post_init__`` of each dataclass, whichever way the model is built (and
+again on :func:`dataclasses.replace`): types, ranges and choices of every
+field, unique names and material ids, ``bounded_by`` naming faults of the
+model, seeds inside the domain.  The TOML loader only parses: it lists unknown
+keys with the allowed ones, resolves source paths against the model file, and
+prefixes every message with the file's name.  Messages name the table or the
+surface, well or unit, the key, the value given and what is expected, e.g.
+``[mesh] refine_length = 0: must be a positive length (model units)``.
 """
 
 from __future__ import annotations
 
+import os
 import tomllib
-from dataclasses import dataclass, field, replace
+from contextlib import contextmanager
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Literal, get_args
 
 import numpy as np
 
-from foldmesh.errors import ModelError
+from foldmesh.datatypes import PointCloud, Polyline, TriSurface
+from foldmesh.errors import InputError, ModelError
 
 __all__ = [
     "Box",
@@ -26,6 +35,7 @@ __all__ = [
     "Model",
     "load_model",
     "model_from_dict",
+    "export_formats",
     "ROLES",
     "BOUNDARY_METHODS",
     "UNFOLD_METHODS",
@@ -34,35 +44,155 @@ __all__ = [
     "EXPORT_FORMATS",
 ]
 
-ROLES = ("horizon", "fault", "boundary")
-BOUNDARY_METHODS = ("auto", "convex", "alpha", "angular_gap", "mesh")
-UNFOLD_METHODS = ("auto", "pca", "isomap")
-INTERPOLATIONS = ("tps", "idw")
-MESHERS = ("tetgen", "tetwild")
+Role = Literal["horizon", "fault", "boundary"]
+BoundaryMethod = Literal["auto", "convex", "alpha", "angular_gap", "mesh"]
+UnfoldMethod = Literal["auto", "pca", "isomap"]
+Interpolation = Literal["tps", "idw"]
+Mesher = Literal["tetgen", "tetwild"]
 #: ``[export] formats``: "vtu" (mesh.vtu + surfaces.vtu, always), "exodus" (mesh.exo), "gmsh" (mesh.msh),
 #: "ogs" (ogs/<surface>.vtu boundary meshes), "stl" / "obj" (surfaces/<surface>.stl / .obj).
-EXPORT_FORMATS = ("vtu", "exodus", "gmsh", "ogs", "stl", "obj")
+ExportFormat = Literal["vtu", "exodus", "gmsh", "ogs", "stl", "obj"]
 
-Role = Literal["horizon", "fault", "boundary"]
+ROLES: tuple[str, ...] = get_args(Role)
+BOUNDARY_METHODS: tuple[str, ...] = get_args(BoundaryMethod)
+UNFOLD_METHODS: tuple[str, ...] = get_args(UnfoldMethod)
+INTERPOLATIONS: tuple[str, ...] = get_args(Interpolation)
+MESHERS: tuple[str, ...] = get_args(Mesher)
+EXPORT_FORMATS: tuple[str, ...] = get_args(ExportFormat)
+
+#: Triangle does not terminate for minimum angles above about 34 degrees.
+MAX_MIN_ANGLE = 34.0
+#: TetGen's radius-edge bound cannot go below the regular tetrahedron's sqrt(6)/4 ~ 0.612.
+MIN_RADIUS_EDGE = 0.62
+#: Material ids are written as int32 (``MaterialIDs``).
+MAX_MATERIAL_ID = 2**31 - 1
+#: Surface names with this prefix are reserved for the six faces of the domain box.
+RESERVED_PREFIX = "domain_"
+
+
+# --- field checks: each returns the normalised value or raises a ModelError naming label, key and value ----------
+
+
+def _fail(label: str, key: str, value, problem: str) -> ModelError:
+    return ModelError(f"{label} {key} = {value!r}: {problem}")
+
+
+def _number(label: str, key: str, value) -> float:
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise _fail(label, key, value, f"must be a number, not {type(value).__name__}")
+    return float(value)
+
+
+def _length(label: str, key: str, value, *, unit: str = "length (model units)") -> float:
+    number = _number(label, key, value)
+    if not (np.isfinite(number) and number > 0):
+        raise _fail(label, key, value, f"must be a positive {unit}")
+    return number
+
+
+def _optional_length(label: str, key: str, value, **kwargs) -> float | None:
+    return None if value is None else _length(label, key, value, **kwargs)
+
+
+def _choice(label: str, key: str, value, choices: tuple[str, ...]) -> str:
+    if not isinstance(value, str) or value not in choices:
+        raise _fail(label, key, value, f"must be one of {list(choices)}")
+    return value
+
+
+def _flag(label: str, key: str, value) -> bool:
+    if not isinstance(value, (bool, np.bool_)):
+        raise _fail(label, key, value, "must be true or false")
+    return bool(value)
+
+
+def _name(kind: str, value) -> str:
+    if not isinstance(value, str) or not value.strip():
+        raise ModelError(f"{kind} name = {value!r}: must be a non-empty string")
+    return value
+
+
+def _path(label: str, key: str, value) -> Path | None:
+    if value is None or isinstance(value, Path):
+        return value
+    if not isinstance(value, (str, os.PathLike)):
+        raise _fail(label, key, value, "must be a file path")
+    return Path(value)
+
+
+def _is_point(value) -> bool:
+    """Whether ``value`` is a sequence of three numbers (bools are not numbers here)."""
+    return isinstance(value, (list, tuple, np.ndarray)) and np.shape(value) == (3,) and all(
+        isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, (bool, np.bool_)) for v in value)
+
+
+def _point(label: str, key: str, value) -> tuple[float, float, float]:
+    if not _is_point(value) or not np.all(np.isfinite(np.asarray(value, dtype=float))):
+        raise _fail(label, key, value, "must be a list of 3 finite numbers [x, y, z]")
+    return tuple(float(v) for v in value)
+
+
+def _names(label: str, key: str, value) -> tuple[str, ...] | None:
+    if value is None:
+        return None
+    names = (value,) if isinstance(value, str) else value
+    if not isinstance(names, (list, tuple)) or not all(isinstance(n, str) for n in names):
+        raise _fail(label, key, value, "must be a list of surface names")
+    return tuple(names)
+
+
+def _typed(label: str, key: str, value, kind: type) -> tuple:
+    items = (value,) if isinstance(value, kind) else value
+    if not isinstance(items, (list, tuple)) or not all(isinstance(v, kind) for v in items):
+        raise ModelError(f"{label} {key} must be a list of {kind.__name__}, got {value!r:.200}")
+    return tuple(items)
+
+
+def export_formats(values, *, label: str = "[export] formats") -> tuple[str, ...]:
+    """``values`` (a format name or a list of them) as a tuple, after checking each is in :data:`EXPORT_FORMATS`.
+
+    Raises
+    ------
+    ModelError
+        An unknown format; the message lists the available ones.
+    """
+    formats = (values,) if isinstance(values, str) else values
+    if not isinstance(formats, (list, tuple)):
+        raise ModelError(f"{label} = {values!r}: must be a list of format names; choose from {list(EXPORT_FORMATS)}")
+    unknown = [f for f in formats if not isinstance(f, str) or f not in EXPORT_FORMATS]
+    if unknown:
+        raise ModelError(f"{label}: {unknown} are not available; choose from {list(EXPORT_FORMATS)} "
+                         "(mesh.vtu, surfaces.vtu and summary.json are always written)")
+    return tuple(formats)
+
+
+def _set(obj, **values) -> None:
+    for key, value in values.items():
+        object.__setattr__(obj, key, value)
+
+
+# --- the model ---------------------------------------------------------------------------------
 
 
 @dataclass(frozen=True)
 class Box:
-    """An axis-aligned domain box; its six faces become boundary surfaces."""
+    """An axis-aligned domain box (``[domain] box``); its six faces become boundary surfaces."""
 
     lower: tuple[float, float, float]
     upper: tuple[float, float, float]
 
     def __post_init__(self) -> None:
-        lower = tuple(float(v) for v in self.lower)
-        upper = tuple(float(v) for v in self.upper)
-        if not all(np.isfinite(lower + upper)) or any(lo >= hi for lo, hi in zip(lower, upper)):
-            raise ModelError(
-                f"domain box {list(lower) + list(upper)} is empty or not finite: "
-                "give [xmin, ymin, zmin, xmax, ymax, zmax] with each min < max"
-            )
-        object.__setattr__(self, "lower", lower)
-        object.__setattr__(self, "upper", upper)
+        if not (_is_point(self.lower) and _is_point(self.upper)):
+            raise ModelError(f"[domain] box = lower {self.lower!r}, upper {self.upper!r}: give two corners of 3 "
+                             "numbers each ([xmin, ymin, zmin, xmax, ymax, zmax] in a model file)")
+        lower, upper = tuple(float(v) for v in self.lower), tuple(float(v) for v in self.upper)
+        fix = "give [xmin, ymin, zmin, xmax, ymax, zmax] with each min < max"
+        if not np.all(np.isfinite(lower + upper)):
+            raise ModelError(f"[domain] box = {list(lower + upper)}: not finite; {fix}")
+        empty = [f"{axis}min {lo:g} >= {axis}max {hi:g}" for axis, lo, hi in zip("xyz", lower, upper) if not lo < hi]
+        if empty:
+            raise ModelError(f"[domain] box = {list(lower + upper)}: empty ({', '.join(empty)}); {fix}")
+        _set(self, lower=lower, upper=upper)
 
     @property
     def extent(self) -> np.ndarray:
@@ -93,17 +223,52 @@ class Box:
         offset = np.asarray(offset, dtype=float)
         return Box(tuple(np.add(self.lower, offset)), tuple(np.add(self.upper, offset)))
 
+    def grown(self, margin: float) -> "Box":
+        """The box grown by ``margin`` (model units) on every side."""
+        return Box(tuple(np.subtract(self.lower, margin)), tuple(np.add(self.upper, margin)))
+
 
 @dataclass(frozen=True)
 class MeshOptions:
-    """Global meshing options (``[mesh]``)."""
+    """Global meshing options (``[mesh]``).
+
+    Parameters
+    ----------
+    refine_length : float
+        Target edge length of every surface without its own, model units.
+    min_angle : float
+        Triangle's minimum angle, degrees, in (0, 34].
+    max_radius_edge : float
+        TetGen's radius-edge quality bound, at least 0.62.
+    mesher : {"tetgen", "tetwild"}
+    max_volume : float, optional
+        Largest tetrahedron volume; by default that of a regular tetrahedron
+        of side ``refine_length``.
+    preserve_surfaces : bool
+        No Steiner points on the PLC facets (TetGen ``-Y``).
+    """
 
     refine_length: float = 50.0
     min_angle: float = 25.0
     max_radius_edge: float = 1.2
-    mesher: Literal["tetgen", "tetwild"] = "tetgen"
+    mesher: Mesher = "tetgen"
     max_volume: float | None = None
     preserve_surfaces: bool = True
+
+    def __post_init__(self) -> None:
+        label = "[mesh]"
+        min_angle = _number(label, "min_angle", self.min_angle)
+        if not 0 < min_angle <= MAX_MIN_ANGLE:
+            raise _fail(label, "min_angle", self.min_angle, f"must lie in (0, {MAX_MIN_ANGLE:g}] degrees "
+                        f"(Triangle does not terminate above about {MAX_MIN_ANGLE:g})")
+        radius_edge = _number(label, "max_radius_edge", self.max_radius_edge)
+        if not (np.isfinite(radius_edge) and radius_edge >= MIN_RADIUS_EDGE):
+            raise _fail(label, "max_radius_edge", self.max_radius_edge, f"must be at least {MIN_RADIUS_EDGE} (the "
+                        "theoretical minimum is about 0.612); use 1.2 or more (2.0 for difficult models)")
+        _set(self, refine_length=_length(label, "refine_length", self.refine_length), min_angle=min_angle,
+             max_radius_edge=radius_edge, mesher=_choice(label, "mesher", self.mesher, MESHERS),
+             max_volume=_optional_length(label, "max_volume", self.max_volume, unit="volume (model units cubed)"),
+             preserve_surfaces=_flag(label, "preserve_surfaces", self.preserve_surfaces))
 
 
 @dataclass(frozen=True)
@@ -111,45 +276,114 @@ class SurfaceSpec:
     """One ``[[surface]]``: a horizon, fault or boundary surface.
 
     ``data`` lets Python users pass a :class:`~foldmesh.datatypes.PointCloud` or
-    :class:`~foldmesh.datatypes.TriSurface` instead of a file.
+    :class:`~foldmesh.datatypes.TriSurface` instead of a file; one of
+    ``source`` and ``data`` is needed.
     """
 
     name: str
     source: Path | None = None
     role: Role = "horizon"
     as_points: bool = False
-    boundary: str = "auto"
-    unfold: str = "auto"
-    interpolation: str = "tps"
+    boundary: BoundaryMethod = "auto"
+    unfold: UnfoldMethod = "auto"
+    interpolation: Interpolation = "tps"
     refine_length: float | None = None
     smoothing: float = 0.0
     extend: bool = True
     bounded_by: tuple[str, ...] | None = None
     data: Any = None
 
+    def __post_init__(self) -> None:
+        name = _name("[[surface]]", self.name)
+        label = f"surface {name!r}"
+        if name.startswith(RESERVED_PREFIX):
+            raise ModelError(f"{label}: names starting with {RESERVED_PREFIX!r} are reserved for the faces of the "
+                             "domain box; rename the surface")
+        if self.source is None and self.data is None:
+            raise ModelError(f"{label} has no source: give `source` (a data file) or `data` (a PointCloud or "
+                             "TriSurface)")
+        if self.data is not None and not isinstance(self.data, (PointCloud, TriSurface)):
+            raise ModelError(f"{label} data must be a PointCloud or a TriSurface, got {type(self.data).__name__}")
+        smoothing = _number(label, "smoothing", self.smoothing)
+        if not (np.isfinite(smoothing) and smoothing >= 0):
+            raise _fail(label, "smoothing", self.smoothing, "must be a finite number >= 0 (0 interpolates exactly)")
+        _set(self, source=_path(label, "source", self.source), role=_choice(label, "role", self.role, ROLES),
+             as_points=_flag(label, "as_points", self.as_points),
+             boundary=_choice(label, "boundary", self.boundary, BOUNDARY_METHODS),
+             unfold=_choice(label, "unfold", self.unfold, UNFOLD_METHODS),
+             interpolation=_choice(label, "interpolation", self.interpolation, INTERPOLATIONS),
+             refine_length=_optional_length(label, "refine_length", self.refine_length), smoothing=smoothing,
+             extend=_flag(label, "extend", self.extend), bounded_by=_names(label, "bounded_by", self.bounded_by))
+        if self.boundary == "mesh" and (self.as_points or isinstance(self.data, PointCloud)):
+            raise ModelError(f"{label}: boundary = \"mesh\" needs a triangulated source (its edges used by one "
+                             "triangle are the boundary), but "
+                             + ("as_points = true" if self.as_points else "its data hold only points")
+                             + '; use boundary = "alpha" or "convex" for a cloud')
+
 
 @dataclass(frozen=True)
 class WellSpec:
-    """One ``[[well]]``: a trajectory given as ordered x, y, z rows."""
+    """One ``[[well]]``: a trajectory given as ordered x, y, z rows.
+
+    ``data`` (a :class:`~foldmesh.datatypes.Polyline` or an (n, 3) array,
+    stored as a Polyline) replaces the file for Python users.
+    """
 
     name: str
     source: Path | None = None
     refine_length: float | None = None
     data: Any = None
 
+    def __post_init__(self) -> None:
+        name = _name("[[well]]", self.name)
+        label = f"well {name!r}"
+        if self.source is None and self.data is None:
+            raise ModelError(f"{label} has no source: give `source` (x, y, z rows in order) or `data` (a Polyline)")
+        data = self.data
+        if data is not None and not isinstance(data, Polyline):
+            try:
+                data = Polyline(np.asarray(data, dtype=float), name=name)
+            except (InputError, TypeError, ValueError) as exc:
+                raise ModelError(f"{label} data: {exc}") from None
+        if data is not None and (len(data.points) < 2 or not np.all(np.isfinite(data.points))):
+            raise ModelError(f"{label}: a trajectory needs at least 2 finite x, y, z rows, got {len(data.points)} "
+                             "rows" + ("" if np.all(np.isfinite(data.points)) else " with NaN or infinite values"))
+        _set(self, source=_path(label, "source", self.source), data=data,
+             refine_length=_optional_length(label, "refine_length", self.refine_length))
+
 
 @dataclass(frozen=True)
 class UnitSpec:
-    """One ``[[unit]]``: a geological unit named by one or more seed points."""
+    """One ``[[unit]]``: a geological unit named by one or more seed points.
+
+    ``seeds`` is a list of (x, y, z) points, one per compartment of the unit
+    (e.g. both sides of a fault); a unit without seeds names no compartment.
+    """
 
     name: str
     material_id: int
     seeds: tuple[tuple[float, float, float], ...] = ()
 
+    def __post_init__(self) -> None:
+        name = _name("[[unit]]", self.name)
+        label = f"unit {name!r}"
+        mid = self.material_id
+        if isinstance(mid, (bool, np.bool_)) or not isinstance(mid, (int, np.integer)) or not 0 <= mid <= MAX_MATERIAL_ID:
+            raise _fail(label, "material_id", mid, f"must be an integer in 0..{MAX_MATERIAL_ID} (MaterialIDs are int32)")
+        seeds = self.seeds
+        if not isinstance(seeds, (list, tuple, np.ndarray)) or (len(seeds) == 3 and not isinstance(seeds[0], (
+                list, tuple, np.ndarray))):
+            raise _fail(label, "seeds", seeds, "must be a list of [x, y, z] points (one seed: seeds=[(x, y, z)])")
+        _set(self, material_id=int(mid), seeds=tuple(_point(label, f"seed #{k + 1}", p) for k, p in enumerate(seeds)))
+
 
 @dataclass(frozen=True)
 class Model:
-    """A complete model: domain, options, surfaces, wells and units."""
+    """A complete model: domain, options, surfaces, wells and units.
+
+    ``domain`` may be ``None`` while the model is built or inspected; meshing
+    needs one (see :meth:`require_domain`).
+    """
 
     name: str
     surfaces: tuple[SurfaceSpec, ...]
@@ -161,31 +395,50 @@ class Model:
     export: tuple[str, ...] = ("vtu",)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "surfaces", tuple(self.surfaces))
-        object.__setattr__(self, "wells", tuple(self.wells))
-        object.__setattr__(self, "units", tuple(self.units))
-        object.__setattr__(self, "export", (self.export,) if isinstance(self.export, str) else tuple(self.export))
-        unknown_formats = [f for f in self.export if f not in EXPORT_FORMATS]
-        if unknown_formats:
-            raise ModelError(f"model {self.name!r}: export formats {unknown_formats} are not available; choose from "
-                             f"{list(EXPORT_FORMATS)} (mesh.vtu, surfaces.vtu and summary.json are always written)")
+        name = _name("[model]", self.name)
+        label = f"model {name!r}"
+        if self.domain is not None and not isinstance(self.domain, Box):
+            raise ModelError(f"{label}: domain must be a Box, got {type(self.domain).__name__}")
+        if not isinstance(self.mesh, MeshOptions):
+            raise ModelError(f"{label}: mesh must be MeshOptions, got {type(self.mesh).__name__}")
+        _set(self, surfaces=_typed(label, "surfaces", self.surfaces, SurfaceSpec),
+             wells=_typed(label, "wells", self.wells, WellSpec), units=_typed(label, "units", self.units, UnitSpec),
+             export=export_formats(self.export), path=_path(label, "path", self.path))
+        if not self.surfaces:
+            raise ModelError(f"{label} has no [[surface]]: add at least one surface with a source file")
         _check_unique("surface", [s.name for s in self.surfaces])
         _check_unique("well", [w.name for w in self.wells])
         _check_unique("unit", [u.name for u in self.units])
-        if not self.surfaces:
-            raise ModelError(f"model {self.name!r} has no [[surface]]: add at least one surface with a source file")
-        names = {s.name for s in self.surfaces}
-        for s in self.surfaces:
-            unknown = sorted(set(s.bounded_by or ()) - names)
-            if unknown or s.name in (s.bounded_by or ()):
-                raise ModelError(f"surface {s.name!r}: bounded_by names {unknown or [s.name]}, which is not another "
-                                 f"surface of the model; choose from {sorted(names - {s.name})}")
+        _check_bounded_by(self.surfaces)
         ids = [u.material_id for u in self.units]
         if len(set(ids)) != len(ids):
             # Several units may not share an id: one unit already takes several seeds.
             dup = sorted({i for i in ids if ids.count(i) > 1})
             raise ModelError(f"material_id {dup} used by more than one [[unit]]: give each unit its own id, "
                              "and list several compartments of one unit under its `seeds`")
+        if self.mesh.mesher == "tetwild" and self.wells:
+            raise ModelError(f"{label}: mesher = \"tetwild\" cannot keep [[well]] {self.wells[0].name!r} as mesh "
+                             'edges (fTetWild moves input vertices); use mesher = "tetgen", or remove the wells')
+        if self.domain is not None:
+            for unit in self.units:
+                outside = [list(p) for p in unit.seeds if not self.domain.contains(np.array([p]))[0]]
+                if outside:
+                    raise ModelError(f"unit {unit.name!r}: seed {outside[0]} lies outside the domain box "
+                                     f"{list(self.domain.lower + self.domain.upper)}; put each seed inside the "
+                                     "compartment it names")
+
+    def require_domain(self) -> Box:
+        """The domain box, which meshing needs.
+
+        Raises
+        ------
+        ModelError
+            The model has no ``[domain] box``.
+        """
+        if self.domain is None:
+            raise ModelError(f"model {self.name!r} has no [domain] box; give `box = [xmin, ymin, zmin, xmax, ymax, "
+                             "zmax]` (models closed by their own boundary surfaces are not supported yet)")
+        return self.domain
 
     def refine_length(self, surface: SurfaceSpec) -> float:
         """The target edge length of a surface (its own, else the model's)."""
@@ -193,8 +446,6 @@ class Model:
 
     def shifted(self, offset) -> "Model":
         """The same model translated by ``offset`` (3,): for tests of scale independence."""
-        from foldmesh.datatypes import PointCloud, Polyline, TriSurface
-
         offset = np.asarray(offset, dtype=float)
 
         def move(data):
@@ -223,45 +474,29 @@ def _check_unique(kind: str, names: list[str]) -> None:
         seen.add(name)
 
 
+def _check_bounded_by(surfaces: tuple[SurfaceSpec, ...]) -> None:
+    faults = [s.name for s in surfaces if s.role == "fault"]
+    for s in surfaces:
+        bad = [n for n in s.bounded_by or () if n not in faults or n == s.name]
+        if bad:
+            raise ModelError(f"surface {s.name!r} bounded_by = {list(s.bounded_by)}: {bad} "
+                             f"{'is not a fault' if len(bad) == 1 else 'are not faults'} of the model; name "
+                             f"[[surface]] entries with role = \"fault\" (the faults: {[f for f in faults if f != s.name]})")
+
+
 # --- TOML --------------------------------------------------------------------------------------
 
 _TABLES = {"model", "domain", "mesh", "surface", "well", "unit", "export"}
+#: Keys each table may hold; their values are checked by the dataclasses.
 _KEYS = {
-    "model": {"name": str},
-    "domain": {"box": list},
-    "mesh": {
-        "refine_length": float,
-        "min_angle": float,
-        "max_radius_edge": float,
-        "mesher": str,
-        "max_volume": float,
-        "preserve_surfaces": bool,
-    },
-    "surface": {
-        "name": str,
-        "role": str,
-        "source": str,
-        "as_points": bool,
-        "boundary": str,
-        "unfold": str,
-        "interpolation": str,
-        "refine_length": float,
-        "smoothing": float,
-        "extend": bool,
-        "bounded_by": list,
-    },
-    "well": {"name": str, "source": str, "refine_length": float},
-    "unit": {"name": str, "material_id": int, "seed": list, "seeds": list},
-    "export": {"formats": list},
+    "model": {"name"},
+    "domain": {"box"},
+    "mesh": {f.name for f in fields(MeshOptions)},
+    "surface": {f.name for f in fields(SurfaceSpec)} - {"data"},
+    "well": {f.name for f in fields(WellSpec)} - {"data"},
+    "unit": {"name", "material_id", "seed", "seeds"},
+    "export": {"formats"},
 }
-_CHOICES = {
-    ("surface", "role"): ROLES,
-    ("surface", "boundary"): BOUNDARY_METHODS,
-    ("surface", "unfold"): UNFOLD_METHODS,
-    ("surface", "interpolation"): INTERPOLATIONS,
-    ("mesh", "mesher"): MESHERS,
-}
-_POSITIVE = {("mesh", "refine_length"), ("mesh", "max_volume"), ("surface", "refine_length"), ("well", "refine_length")}
 
 
 def load_model(path) -> Model:
@@ -280,7 +515,8 @@ def load_model(path) -> Model:
     Raises
     ------
     ModelError
-        The file is missing, is not TOML, or does not follow the schema.
+        The file is missing, is not TOML, or does not follow the schema; the
+        message starts with the file's path.
     """
     path = Path(path)
     if not path.is_file():
@@ -292,85 +528,72 @@ def load_model(path) -> Model:
     return model_from_dict(document, base=path.parent, where=str(path), path=path)
 
 
+@contextmanager
+def _located(where: str):
+    """Prefix every ModelError raised inside with ``where`` (the model file)."""
+    try:
+        yield
+    except ModelError as exc:
+        raise ModelError(f"{where}: {exc}") from None
+
+
 def model_from_dict(document: dict, *, base=".", where: str = "model", path: Path | None = None) -> Model:
-    """Validate a parsed model document (the TOML as a dict) and build a :class:`Model`."""
-    base = Path(base)
-    unknown = set(document) - _TABLES
-    if unknown:
-        raise ModelError(f"{where}: unknown table(s) {sorted(unknown)}; allowed: {sorted(_TABLES)}")
-    model_table = _table(document, "model", where)
-    mesh_table = _table(document, "mesh", where)
-    domain_table = _table(document, "domain", where)
-    surfaces = [_surface(t, i, base, where) for i, t in enumerate(_array(document, "surface", where))]
-    wells = [_well(t, i, base, where) for i, t in enumerate(_array(document, "well", where))]
-    units = [_unit(t, i, where) for i, t in enumerate(_array(document, "unit", where))]
-    export = _table(document, "export", where)
-    formats = export.get("formats", ["vtu"])
-    unknown_formats = [f for f in formats if not isinstance(f, str) or f not in EXPORT_FORMATS]
-    if unknown_formats:
-        raise ModelError(f"{where}: [export] formats {unknown_formats} are not available; choose from "
-                         f"{list(EXPORT_FORMATS)} (mesh.vtu, surfaces.vtu and summary.json are always written)")
-    domain = None
-    if "box" in domain_table:
-        box = _floats(domain_table["box"], 6, f"{where}: [domain] box")
-        domain = Box(tuple(box[:3]), tuple(box[3:]))
-    mesh = MeshOptions(**mesh_table)
-    if mesh.max_radius_edge < 0.62:
-        raise ModelError(f"{where}: [mesh] max_radius_edge = {mesh.max_radius_edge} is below the theoretical "
-                         "minimum of about 0.612; use 1.2 or more (2.0 for difficult models)")
-    if not 0 < mesh.min_angle <= 34:
-        raise ModelError(f"{where}: [mesh] min_angle = {mesh.min_angle} must lie in (0, 34] degrees "
-                         "(Triangle does not terminate above about 34)")
-    name = model_table.get("name", path.stem if path else "model")
-    return Model(name=name, surfaces=tuple(surfaces), domain=domain, mesh=mesh, wells=tuple(wells),
-                 units=tuple(units), path=path, export=tuple(formats))
+    """Build a :class:`Model` from a parsed model document (the TOML as a dict).
+
+    Sources are resolved against ``base``; every error message starts with ``where``.
+    """
+    with _located(where):
+        base = Path(base)
+        unknown = set(document) - _TABLES
+        if unknown:
+            raise ModelError(f"unknown table(s) {sorted(unknown)}; allowed: {sorted(_TABLES)}")
+        model_table = _table(document, "model")
+        domain_table = _table(document, "domain")
+        mesh = MeshOptions(**_table(document, "mesh"))
+        surfaces = tuple(_surface(t, i, base) for i, t in enumerate(_array(document, "surface")))
+        wells = tuple(_well(t, i, base) for i, t in enumerate(_array(document, "well")))
+        units = tuple(_unit(t, i) for i, t in enumerate(_array(document, "unit")))
+        formats = _table(document, "export").get("formats", ["vtu"])
+        domain = _box(domain_table["box"]) if "box" in domain_table else None
+        return Model(name=model_table.get("name", path.stem if path else "model"), surfaces=surfaces, domain=domain,
+                     mesh=mesh, wells=wells, units=units, path=path, export=formats)
 
 
-def _table(document: dict, key: str, where: str) -> dict:
+def _table(document: dict, key: str) -> dict:
     table = document.get(key, {})
     if not isinstance(table, dict):
-        raise ModelError(f"{where}: [{key}] must be a table, got {type(table).__name__}; write it as [{key}]")
-    return _checked(table, key, where, f"[{key}]")
+        raise ModelError(f"[{key}] must be a table, got {type(table).__name__}; write it as [{key}]")
+    return _checked(table, key, f"[{key}]")
 
 
-def _array(document: dict, key: str, where: str) -> list[dict]:
+def _array(document: dict, key: str) -> list[dict]:
     items = document.get(key, [])
     if isinstance(items, dict) or not isinstance(items, list) or not all(isinstance(t, dict) for t in items):
-        raise ModelError(f"{where}: {key} must be an array of tables; write each one as [[{key}]]")
-    return [_checked(t, key, where, f"[[{key}]] #{i + 1}") for i, t in enumerate(items)]
+        raise ModelError(f"{key} must be an array of tables; write each one as [[{key}]]")
+    return [_checked(t, key, f"[[{key}]] #{i + 1}") for i, t in enumerate(items)]
 
 
-def _checked(table: dict, kind: str, where: str, label: str) -> dict:
+def _checked(table: dict, kind: str, label: str) -> dict:
     allowed = _KEYS[kind]
-    unknown = sorted(set(table) - set(allowed))
+    unknown = sorted(set(table) - allowed)
     if unknown:
-        raise ModelError(f"{where}: {label} has unknown key(s) {unknown}; allowed keys: {sorted(allowed)}")
-    out = {}
-    for key, value in table.items():
-        expected = allowed[key]
-        if expected is float and isinstance(value, int) and not isinstance(value, bool):
-            value = float(value)
-        if not isinstance(value, expected) or (expected is not bool and isinstance(value, bool)):
-            raise ModelError(f"{where}: {label} {key} = {value!r} must be of type {expected.__name__}")
-        choices = _CHOICES.get((kind, key))
-        if choices and value not in choices:
-            raise ModelError(f"{where}: {label} {key} = {value!r} is not one of {list(choices)}")
-        if (kind, key) in _POSITIVE and not value > 0:
-            raise ModelError(f"{where}: {label} {key} = {value!r} must be a positive length")
-        out[key] = value
-    return out
+        raise ModelError(f"{label} has unknown key(s) {unknown}; allowed keys: {sorted(allowed)}")
+    return table
 
 
-def _floats(value, count: int | None, label: str) -> list[float]:
-    ok = isinstance(value, list) and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
-    if not ok or (count is not None and len(value) != count) or not np.all(np.isfinite(value)):
-        raise ModelError(f"{label} = {value!r} must be a list of {count} finite numbers")
-    return [float(v) for v in value]
+def _box(value) -> Box:
+    numbers = isinstance(value, list) and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
+    if not numbers or len(value) != 6:
+        raise ModelError(f"[domain] box = {value!r} must be a list of 6 finite numbers "
+                         "[xmin, ymin, zmin, xmax, ymax, zmax]")
+    return Box(tuple(value[:3]), tuple(value[3:]))
 
 
 def _source(table: dict, base: Path, label: str) -> Path:
     if "source" not in table:
         raise ModelError(f"{label} has no `source`: give the data file, relative to the model file")
+    if not isinstance(table["source"], str):
+        raise ModelError(f"{label} source = {table['source']!r}: must be a file path (a string)")
     source = (base / table["source"]).resolve()
     if not source.is_file():
         raise ModelError(f"{label} source {table['source']!r} not found (looked for {source}); "
@@ -378,41 +601,24 @@ def _source(table: dict, base: Path, label: str) -> Path:
     return source
 
 
-def _surface(table: dict, index: int, base: Path, where: str) -> SurfaceSpec:
-    label = f"{where}: [[surface]] #{index + 1}"
+def _surface(table: dict, index: int, base: Path) -> SurfaceSpec:
     if "name" not in table:
-        raise ModelError(f"{label} has no `name`: give every surface a unique name")
-    label = f"{where}: surface {table['name']!r}"
-    fields = dict(table)
-    fields["source"] = _source(table, base, label)
-    if "bounded_by" in fields:
-        names = fields["bounded_by"]
-        if not all(isinstance(n, str) for n in names):
-            raise ModelError(f"{label} bounded_by = {names!r} must be a list of surface names")
-        fields["bounded_by"] = tuple(names)
-    return SurfaceSpec(**fields)
+        raise ModelError(f"[[surface]] #{index + 1} has no `name`: give every surface a unique name")
+    return SurfaceSpec(**{**table, "source": _source(table, base, f"surface {table['name']!r}")})
 
 
-def _well(table: dict, index: int, base: Path, where: str) -> WellSpec:
+def _well(table: dict, index: int, base: Path) -> WellSpec:
     if "name" not in table:
-        raise ModelError(f"{where}: [[well]] #{index + 1} has no `name`: give every well a unique name")
-    label = f"{where}: well {table['name']!r}"
-    return WellSpec(name=table["name"], source=_source(table, base, label), refine_length=table.get("refine_length"))
+        raise ModelError(f"[[well]] #{index + 1} has no `name`: give every well a unique name")
+    return WellSpec(**{**table, "source": _source(table, base, f"well {table['name']!r}")})
 
 
-def _unit(table: dict, index: int, where: str) -> UnitSpec:
-    label = f"{where}: [[unit]] #{index + 1}"
+def _unit(table: dict, index: int) -> UnitSpec:
     for key in ("name", "material_id"):
         if key not in table:
-            raise ModelError(f"{label} has no `{key}`: every unit needs a name and a material_id")
-    label = f"{where}: unit {table['name']!r}"
-    if table["material_id"] < 0:
-        raise ModelError(f"{label} material_id = {table['material_id']} must be >= 0")
-    seeds = []
-    if "seed" in table:
-        seeds.append(tuple(_floats(table["seed"], 3, f"{label} seed")))
-    if "seeds" in table:
-        if not isinstance(table["seeds"], list):
-            raise ModelError(f"{label} seeds must be a list of [x, y, z] points")
-        seeds.extend(tuple(_floats(s, 3, f"{label} seeds")) for s in table["seeds"])
+            raise ModelError(f"[[unit]] #{index + 1} has no `{key}`: every unit needs a name and a material_id")
+    seeds = table.get("seeds", [])
+    if not isinstance(seeds, list):
+        raise ModelError(f"unit {table['name']!r} seeds = {seeds!r}: must be a list of [x, y, z] points")
+    seeds = ([table["seed"]] if "seed" in table else []) + seeds
     return UnitSpec(name=table["name"], material_id=table["material_id"], seeds=tuple(seeds))

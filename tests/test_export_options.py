@@ -53,7 +53,7 @@ def test_unknown_export_format_lists_the_choices(tmp_path):
     with pytest.raises(ModelError, match=r"\['abaqus'\] are not available; choose from \['vtu', 'exodus'"):
         load_model(_model(tmp_path, '[export]\nformats = ["exodus", "abaqus"]'))
     with pytest.raises(ModelError, match="choose from"):
-        Model("m", (SurfaceSpec("s"),), export=("nastran",))
+        Model("m", (SurfaceSpec("s", source="s.xyz"),), export=("nastran",))
 
 
 def test_format_flag_overrides_the_model_file(tmp_path):
@@ -76,7 +76,8 @@ def test_unknown_format_flag_fails_before_meshing(tmp_path, capsys):
     out = tmp_path / "out"
     assert main(["mesh", str(source), "-o", str(out), "-q", "--format", "exodus,abaqus"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "--format abaqus" in err[0] and ", ".join(EXPORT_FORMATS) in err[0], err
+    assert len(err) == 1 and "--format: ['abaqus'] are not available" in err[0], err
+    assert str(list(EXPORT_FORMATS)) in err[0], err
     assert not out.exists()
 
 

@@ -1,11 +1,28 @@
-"""Model file validation."""
+"""Model validation: one place (the dataclasses' __post_init__), whether the model comes from TOML or Python."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
 import pytest
 
+from foldmesh.datatypes import PointCloud, Polyline, TriSurface
 from foldmesh.errors import FoldmeshError, ModelError
-from foldmesh.model import load_model, model_from_dict
+from foldmesh.model import (
+    EXPORT_FORMATS,
+    MESHERS,
+    Box,
+    MeshOptions,
+    Model,
+    SurfaceSpec,
+    UnitSpec,
+    WellSpec,
+    export_formats,
+    load_model,
+    model_from_dict,
+)
 
 
 def _doc(**overrides):
@@ -43,20 +60,28 @@ def test_defaults_and_overrides(base):
     [
         (_doc(meshing={}), r"unknown table\(s\) \['meshing'\]"),
         (_doc(mesh={"refine": 1.0}), r"unknown key\(s\) \['refine'\]; allowed keys: \[.*'refine_length'"),
-        (_doc(mesh={"refine_length": "big"}), "must be of type float"),
-        (_doc(mesh={"refine_length": -1.0}), "must be a positive length"),
-        (_doc(mesh={"mesher": "gmsh"}), r"is not one of \['tetgen', 'tetwild'\]"),
+        (_doc(mesh={"refine_length": "big"}), r"\[mesh\] refine_length = 'big': must be a number, not str"),
+        (_doc(mesh={"refine_length": -1.0}), r"\[mesh\] refine_length = -1.0: must be a positive length"),
+        (_doc(mesh={"mesher": "gmsh"}), r"mesher = 'gmsh': must be one of \['tetgen', 'tetwild'\]"),
+        (_doc(mesh={"min_angle": 40}), r"min_angle = 40: must lie in \(0, 34\] degrees"),
+        (_doc(mesh={"preserve_surfaces": 1}), "preserve_surfaces = 1: must be true or false"),
         (_doc(mesh={"max_radius_edge": 0.5}), "theoretical minimum"),
         (_doc(domain={"box": [0, 0, 0, 1, 1]}), "list of 6 finite numbers"),
         (_doc(domain={"box": [0, 0, 0, 1, -1, 1]}), "each min < max"),
         (_doc(surface=[{"source": "a.xyz"}]), "has no `name`"),
         (_doc(surface=[{"name": "a"}]), "has no `source`"),
         (_doc(surface=[{"name": "a", "source": "b.xyz"}]), r"'b.xyz' not found"),
-        (_doc(surface=[{"name": "a", "source": "a.xyz", "role": "dyke"}]), r"not one of \['horizon', 'fault'"),
+        (_doc(surface=[{"name": "a", "source": "a.xyz", "role": "dyke"}]),
+         r"surface 'a' role = 'dyke': must be one of \['horizon', 'fault'"),
+        (_doc(surface=[{"name": "a", "source": 3}]), "source = 3: must be a file path"),
+        (_doc(surface=[{"name": "a", "source": "a.xyz", "bounded_by": ["F"]}]), r"\['F'\] is not a fault"),
+        (_doc(export={"formats": ["abaqus"]}), r"\['abaqus'\] are not available; choose from"),
         (_doc(surface=[{"name": "a", "source": "a.xyz"}, {"name": "a", "source": "a.xyz"}]), "named 'a'"),
         (_doc(surface=[]), r"has no \[\[surface\]\]"),
         (_doc(unit=[{"name": "u"}]), "has no `material_id`"),
-        (_doc(unit=[{"name": "u", "material_id": 1, "seed": [0, 0]}]), "list of 3 finite numbers"),
+        (_doc(unit=[{"name": "u", "material_id": 1, "seed": [0, 0]}]), "seed #1 = \\[0, 0\\]: must be a list of 3 finite"),
+        (_doc(unit=[{"name": "u", "material_id": -1}]), "unit 'u' material_id = -1: must be an integer in 0.."),
+        (_doc(unit=[{"name": "u", "material_id": 1, "seed": [5, 5, 5]}]), "lies outside the domain box"),
         (_doc(unit=[{"name": "u", "material_id": 1}, {"name": "v", "material_id": 1}]), r"material_id \[1\]"),
         (_doc(surface={"name": "a"}), "array of tables"),
     ],
@@ -64,6 +89,8 @@ def test_defaults_and_overrides(base):
 def test_bad_documents_name_the_problem(base, doc, match):
     with pytest.raises(ModelError, match=match):
         model_from_dict(doc, base=base)
+    with pytest.raises(ModelError, match=r"^where\.toml: "):
+        model_from_dict(doc, base=base, where="where.toml")
 
 
 def test_errors_are_foldmesh_and_value_errors(base):
@@ -84,3 +111,229 @@ def test_seeds_merge_seed_and_seeds(base):
     doc = _doc(unit=[{"name": "u", "material_id": 3, "seed": [0.5, 0.5, 0.5], "seeds": [[0.1, 0.1, 0.1]]}])
     unit = model_from_dict(doc, base=base).units[0]
     assert unit.seeds == ((0.5, 0.5, 0.5), (0.1, 0.1, 0.1))
+
+
+# --- models built in Python: the same checks, at construction ----------------------------------
+
+CLOUD = PointCloud(np.random.default_rng(0).random((20, 3)))
+BOX = Box((0, 0, 0), (1, 1, 1))
+
+
+def _model(**overrides):
+    fields = {"name": "m", "surfaces": (SurfaceSpec("top", data=CLOUD),), "domain": BOX}
+    fields.update(overrides)
+    return Model(**fields)
+
+
+def test_refine_length_zero_fails_at_construction_not_deep_in_the_pipeline():
+    with pytest.raises(ModelError, match=r"^\[mesh\] refine_length = 0: must be a positive length \(model units\)$"):
+        _model(mesh=MeshOptions(refine_length=0))
+
+
+def test_replace_runs_the_same_validation():
+    model = _model()
+    with pytest.raises(ModelError, match=r"\[mesh\] refine_length = -5"):
+        replace(model.mesh, refine_length=-5)
+    with pytest.raises(ModelError, match="must be one of"):
+        replace(model.surfaces[0], unfold="umap")
+    assert replace(model.mesh, refine_length=10).refine_length == 10.0
+
+
+@pytest.mark.parametrize(
+    "options, match",
+    [
+        ({"refine_length": np.nan}, "refine_length = nan: must be a positive length"),
+        ({"refine_length": np.inf}, "refine_length = inf: must be a positive length"),
+        ({"refine_length": True}, "refine_length = True: must be a number, not bool"),
+        ({"min_angle": 0}, r"min_angle = 0: must lie in \(0, 34\]"),
+        ({"min_angle": 34.5}, r"min_angle = 34.5: must lie in \(0, 34\]"),
+        ({"min_angle": "steep"}, "min_angle = 'steep': must be a number"),
+        ({"max_radius_edge": 0.5}, "max_radius_edge = 0.5: must be at least 0.62 .*theoretical minimum"),
+        ({"max_radius_edge": np.inf}, "max_radius_edge = inf: must be at least 0.62"),
+        ({"mesher": "gmsh"}, r"\[mesh\] mesher = 'gmsh': must be one of \['tetgen', 'tetwild'\]"),
+        ({"max_volume": 0}, r"max_volume = 0: must be a positive volume \(model units cubed\)"),
+        ({"max_volume": -1.0}, "max_volume = -1.0: must be a positive volume"),
+        ({"preserve_surfaces": "yes"}, "preserve_surfaces = 'yes': must be true or false"),
+    ],
+)
+def test_mesh_options_are_checked(options, match):
+    with pytest.raises(ModelError, match=match):
+        MeshOptions(**options)
+
+
+def test_mesh_options_normalise_numbers():
+    options = MeshOptions(refine_length=np.int64(10), min_angle=20, max_volume=5)
+    assert options.refine_length == 10.0 and type(options.refine_length) is float
+    assert type(options.min_angle) is float and type(options.max_volume) is float
+    assert MeshOptions().mesher in MESHERS
+
+
+@pytest.mark.parametrize(
+    "fields, match",
+    [
+        ({"name": ""}, r"\[\[surface\]\] name = '': must be a non-empty string"),
+        ({"name": 5}, r"\[\[surface\]\] name = 5: must be a non-empty string"),
+        ({"name": "domain_top"}, "surface 'domain_top': names starting with 'domain_' are reserved"),
+        ({"data": None}, "surface 's' has no source: give `source`"),
+        ({"data": np.zeros((5, 3))}, "surface 's' data must be a PointCloud or a TriSurface, got ndarray"),
+        ({"role": "dyke"}, r"surface 's' role = 'dyke': must be one of \['horizon', 'fault', 'boundary'\]"),
+        ({"boundary": "concave"}, r"boundary = 'concave': must be one of \['auto', 'convex', 'alpha'"),
+        ({"unfold": "umap"}, r"unfold = 'umap': must be one of \['auto', 'pca', 'isomap'\]"),
+        ({"interpolation": "kriging"}, r"interpolation = 'kriging': must be one of \['tps', 'idw'\]"),
+        ({"as_points": "no"}, "as_points = 'no': must be true or false"),
+        ({"extend": 0}, "extend = 0: must be true or false"),
+        ({"refine_length": 0.0}, "surface 's' refine_length = 0.0: must be a positive length"),
+        ({"smoothing": -1}, "smoothing = -1: must be a finite number >= 0"),
+        ({"bounded_by": [1]}, r"bounded_by = \[1\]: must be a list of surface names"),
+        ({"source": 3, "data": None}, "source = 3: must be a file path"),
+        ({"boundary": "mesh"}, r"surface 's': boundary = \"mesh\" needs a triangulated source.*its data hold only"),
+        ({"boundary": "mesh", "as_points": True, "data": TriSurface(np.eye(3), [[0, 1, 2]])},
+         r"boundary = \"mesh\" needs a triangulated source.*as_points = true"),
+    ],
+)
+def test_surface_fields_are_checked(fields, match):
+    with pytest.raises(ModelError, match=match):
+        SurfaceSpec(**{"name": "s", "data": CLOUD, **fields})
+
+
+def test_surface_spec_normalises_source_and_bounded_by():
+    spec = SurfaceSpec("s", source="data/s.xyz", bounded_by="F")
+    assert spec.source == Path("data/s.xyz") and spec.bounded_by == ("F",)
+    assert SurfaceSpec("s", source="s.xyz", bounded_by=["F", "G"]).bounded_by == ("F", "G")
+
+
+@pytest.mark.parametrize(
+    "fields, match",
+    [
+        ({"data": None}, "well 'w' has no source"),
+        ({"data": np.zeros((1, 3))}, "well 'w': a trajectory needs at least 2 finite x, y, z rows, got 1"),
+        ({"data": [[0, 0, 0], [0, 0, np.nan]]}, "2 rows with NaN or infinite values"),
+        ({"data": np.zeros((4, 2))}, r"well 'w' data: .*shape \(n, 3\)"),
+        ({"refine_length": -2}, "well 'w' refine_length = -2: must be a positive length"),
+        ({"name": None}, r"\[\[well\]\] name = None"),
+    ],
+)
+def test_well_fields_are_checked(fields, match):
+    with pytest.raises(ModelError, match=match):
+        WellSpec(**{"name": "w", "data": [[0, 0, 0], [0, 0, -1]], **fields})
+
+
+def test_well_arrays_become_polylines():
+    well = WellSpec("w", data=[[0, 0, 0], [0, 0, -1]])
+    assert isinstance(well.data, Polyline) and well.data.name == "w" and well.data.points.shape == (2, 3)
+
+
+@pytest.mark.parametrize(
+    "fields, match",
+    [
+        ({"material_id": -1}, r"unit 'u' material_id = -1: must be an integer in 0\.\.2147483647"),
+        ({"material_id": 1.5}, "material_id = 1.5: must be an integer"),
+        ({"material_id": True}, "material_id = True: must be an integer"),
+        ({"material_id": 2**31}, "material_id = 2147483648: must be an integer in"),
+        ({"seeds": (0.5, 0.5, 0.5)}, r"seeds = \(0.5, 0.5, 0.5\): must be a list of \[x, y, z\] points"),
+        ({"seeds": ((0.5, 0.5),)}, r"unit 'u' seed #1 = \(0.5, 0.5\): must be a list of 3 finite numbers"),
+        ({"seeds": ((0.5, 0.5, 0.5), (0, np.nan, 0))}, "seed #2 = .*must be a list of 3 finite numbers"),
+        ({"seeds": 7}, "seeds = 7: must be a list"),
+    ],
+)
+def test_unit_fields_are_checked(fields, match):
+    with pytest.raises(ModelError, match=match):
+        UnitSpec(**{"name": "u", "material_id": 1, **fields})
+
+
+def test_unit_seeds_become_float_tuples():
+    unit = UnitSpec("u", np.int32(2), [np.array([0, 1, 2]), [0.5, 0.5, 0.5]])
+    assert unit.material_id == 2 and type(unit.material_id) is int
+    assert unit.seeds == ((0.0, 1.0, 2.0), (0.5, 0.5, 0.5))
+    assert all(type(v) is float for seed in unit.seeds for v in seed)
+
+
+def test_model_level_checks():
+    top = SurfaceSpec("top", data=CLOUD)
+    well = WellSpec("w", data=[[0.5, 0.5, 1.0], [0.5, 0.5, 0.0]])
+    with pytest.raises(ModelError, match=r"model 'm' has no \[\[surface\]\]"):
+        _model(surfaces=())
+    with pytest.raises(ModelError, match=r"two \[\[surface\]\] entries are named 'top'"):
+        _model(surfaces=(top, top))
+    with pytest.raises(ModelError, match=r"two \[\[well\]\] entries are named 'w'"):
+        _model(wells=(well, well))
+    with pytest.raises(ModelError, match=r"two \[\[unit\]\] entries are named 'u'"):
+        _model(units=(UnitSpec("u", 1), UnitSpec("u", 2)))
+    with pytest.raises(ModelError, match=r"material_id \[1\] used by more than one \[\[unit\]\]"):
+        _model(units=(UnitSpec("u", 1), UnitSpec("v", 1)))
+    with pytest.raises(ModelError, match=r"surfaces must be a list of SurfaceSpec"):
+        _model(surfaces=("top",))
+    with pytest.raises(ModelError, match="domain must be a Box, got list"):
+        _model(domain=[0, 0, 0, 1, 1, 1])
+    with pytest.raises(ModelError, match=r"\[model\] name = ''"):
+        _model(name="")
+
+
+def test_bounded_by_must_name_another_fault_of_the_model():
+    fault = SurfaceSpec("F", role="fault", data=CLOUD)
+    with pytest.raises(ModelError, match=r"surface 'top' bounded_by = \['G'\]: \['G'\] is not a fault.*\['F'\]"):
+        _model(surfaces=(SurfaceSpec("top", data=CLOUD, bounded_by=("G",)), fault))
+    with pytest.raises(ModelError, match=r"\['other'\] is not a fault"):
+        _model(surfaces=(SurfaceSpec("top", data=CLOUD, bounded_by=("other",)), SurfaceSpec("other", data=CLOUD)))
+    with pytest.raises(ModelError, match=r"surface 'F' bounded_by = \['F'\]: \['F'\] is not a fault"):
+        _model(surfaces=(replace(fault, bounded_by=("F",)),))
+    model = _model(surfaces=(SurfaceSpec("top", data=CLOUD, bounded_by=("F",)), fault))
+    assert model.surfaces[0].bounded_by == ("F",)
+
+
+def test_tetwild_with_wells_is_refused_when_the_model_is_built():
+    well = WellSpec("W1", data=[[0.5, 0.5, 1.0], [0.5, 0.5, 0.0]])
+    model = _model(wells=(well,))
+    with pytest.raises(ModelError, match=r'mesher = "tetwild" cannot keep \[\[well\]\] \'W1\''):
+        replace(model, mesh=replace(model.mesh, mesher="tetwild"))
+    assert replace(model, wells=(), mesh=MeshOptions(mesher="tetwild")).mesh.mesher == "tetwild"
+
+
+def test_seeds_must_lie_in_the_domain():
+    with pytest.raises(ModelError, match=r"unit 'u': seed \[2.0, 0.5, 0.5\] lies outside the domain box"):
+        _model(units=(UnitSpec("u", 1, ((2.0, 0.5, 0.5),)),))
+    assert _model(domain=None, units=(UnitSpec("u", 1, ((2.0, 0.5, 0.5),)),)).domain is None
+
+
+def test_a_model_without_domain_is_refused_only_when_meshed():
+    model = _model(domain=None)
+    with pytest.raises(ModelError, match=r"model 'm' has no \[domain\] box; give `box = "):
+        model.require_domain()
+    assert _model().require_domain() is BOX
+
+
+def test_export_formats_are_checked_in_one_place():
+    assert _model(export="exodus").export == ("exodus",)
+    with pytest.raises(ModelError, match=r"\[export\] formats: \['nastran'\] are not available; choose from"):
+        _model(export=("vtu", "nastran"))
+    with pytest.raises(ModelError, match=r"--format: \['x'\] are not available"):
+        export_formats(["x"], label="--format")
+    assert export_formats(list(EXPORT_FORMATS)) == EXPORT_FORMATS
+
+
+@pytest.mark.parametrize(
+    "lower, upper, match",
+    [
+        ((0, 0), (1, 1, 1), "give two corners of 3 numbers each"),
+        ((0, 0, "a"), (1, 1, 1), "give two corners of 3 numbers each"),
+        ((0, 0, np.nan), (1, 1, 1), "not finite"),
+        ((0, 2, 0), (1, 1, 1), r"empty \(ymin 2 >= ymax 1\); give \[xmin, ymin, zmin, xmax, ymax, zmax\]"),
+    ],
+)
+def test_box_is_checked(lower, upper, match):
+    with pytest.raises(ModelError, match=match):
+        Box(lower, upper)
+
+
+def test_box_grown_and_shifted():
+    grown = BOX.grown(0.5)
+    assert grown.lower == (-0.5, -0.5, -0.5) and grown.upper == (1.5, 1.5, 1.5)
+    assert BOX.shifted([1, 0, 0]).lower == (1.0, 0.0, 0.0)
+    assert all(type(v) is float for v in BOX.shifted(np.ones(3)).upper)
+
+
+def test_shifted_model_moves_data_seeds_and_domain_together():
+    model = _model(units=(UnitSpec("u", 1, ((0.5, 0.5, 0.5),)),))
+    moved = model.shifted((1e5, 2e6, 0))
+    assert moved.units[0].seeds == ((100000.5, 2000000.5, 0.5),)
+    assert moved.domain.lower == (1e5, 2e6, 0.0)
