@@ -1,22 +1,40 @@
 """The ``foldmesh`` command line: ``mesh``, ``demo``, ``compare``, ``report``, ``extract`` and ``info``.
 
 Each subcommand has ``add_args(parser)`` and a handler; tests call
-:func:`main` with an argument list.  Library errors become one line on
-stderr and exit code 2; there is no traceback for bad input.
+:func:`main` with an argument list.  Every outcome is one line on stderr and
+an exit code, never a raw traceback:
+
+====  ==========================================================================
+code  meaning
+====  ==========================================================================
+0     success
+1     ``compare``: the meshers' per-material volumes disagree
+2     ``foldmesh: error: ...``: a :class:`~foldmesh.errors.FoldmeshError` (bad
+      input, a model that cannot be meshed) or a file system error
+3     ``foldmesh: internal error: ...``: a bug; the traceback is written to a
+      file in the system's temporary folder, whose path the line names
+130   ``foldmesh: interrupted`` (Ctrl-C)
+====  ==========================================================================
 """
 
 from __future__ import annotations
 
 import argparse
 import logging
+import os
 import sys
+import tempfile
 import time
+import traceback
 from pathlib import Path
 
 from foldmesh import __version__
-from foldmesh.errors import FoldmeshError
+from foldmesh.errors import FoldmeshError, InputError
 
 __all__ = ["main"]
+
+#: Exit codes (see the module docstring).
+EXIT_ERROR, EXIT_INTERNAL, EXIT_INTERRUPTED = 2, 3, 130
 
 
 class _Reporter:
@@ -40,46 +58,59 @@ class _Reporter:
             else:
                 self.console.print(f"{stage}: {message}")
 
-    def finish(self) -> None:
+    def __enter__(self) -> "_Reporter":
+        return self
+
+    def __exit__(self, kind, value, tb) -> None:
+        self.finish(done=kind is None)
+
+    def finish(self, *, done: bool = True) -> None:
+        """Close the current stage; ``done=False`` (it failed) stops the spinner without a "done" line."""
         if self.status is not None:
             self.status.stop()
             self.status = None
-        if self.current and not self.quiet:
+        if self.current and done and not self.quiet:
             stage, start = self.current
             self.console.print(f"  [green]done[/] {stage} in {time.perf_counter() - start:.2f} s")
         self.current = None
 
 
 def _add_common(parser: argparse.ArgumentParser, *, output_required: bool = True) -> None:
+    from foldmesh.model import MESHERS
+
     parser.add_argument("-o", "--output", type=Path, required=output_required, help="output folder")
     parser.add_argument("-q", "--quiet", action="store_true", help="no progress output")
     parser.add_argument("--refine-length", type=float, help="override the model's [mesh] refine_length")
-    parser.add_argument("--mesher", choices=("tetgen", "tetwild"), help="override the model's [mesh] mesher")
+    parser.add_argument("--mesher", choices=MESHERS, help="override the model's [mesh] mesher")
     parser.add_argument("--format", action="append", metavar="FMT",
                         help="export format(s), repeatable or comma-separated, overriding [export] formats: "
                              "exodus, gmsh, ogs, stl, obj (mesh.vtu, surfaces.vtu and summary.json always)")
 
 
-def _run(model, args) -> int:
+def _overridden(model, args):
+    """The model with the command line's overrides; the model's own validation checks them."""
     from dataclasses import replace
 
+    options = {}
+    if args.refine_length is not None:
+        options["refine_length"] = args.refine_length
+    if getattr(args, "mesher", None):
+        options["mesher"] = args.mesher
+    if options:
+        model = replace(model, mesh=replace(model.mesh, **options))
+    if getattr(args, "format", None):
+        model = replace(model, export=_formats(args))
+    return model
+
+
+def _run(model, args) -> int:
     from foldmesh.pipeline import mesh
 
-    if args.refine_length is not None:
-        if not args.refine_length > 0:
-            raise FoldmeshError(f"--refine-length {args.refine_length} must be a positive length")
-        model = replace(model, mesh=replace(model.mesh, refine_length=args.refine_length))
-    if getattr(args, "mesher", None):
-        model = replace(model, mesh=replace(model.mesh, mesher=args.mesher))
-    if getattr(args, "format", None):
-        model = replace(model, export=_formats(args))  # checked here, before meshing
-    reporter = _Reporter(args.quiet)
-    try:
+    model = _overridden(model, args)
+    with _Reporter(args.quiet) as reporter:
         result = mesh(model, progress=reporter)
         reporter("write", f"writing {args.output}")
         written = result.write(args.output, formats=model.export)
-    finally:
-        reporter.finish()
     if not args.quiet:
         _print_summary(reporter.console, result.summary, written)
     return 0
@@ -137,16 +168,16 @@ def run_demo(args) -> int:
             print(f"{name:16s} {description}")
         return 0
     if args.name not in DEMOS:
-        raise FoldmeshError(f"unknown demo {args.name!r}; choose one of {sorted(DEMOS)} (foldmesh demo --list)")
+        raise InputError(f"unknown demo {args.name!r}; choose one of {sorted(DEMOS)} (foldmesh demo --list)")
     if args.output is None:
-        raise FoldmeshError("foldmesh demo needs an output folder: -o OUT")
+        raise InputError("foldmesh demo needs an output folder: -o OUT")
     if getattr(args, "format", None):
         _formats(args)  # fail on a bad --format before writing the demo's inputs
     make = DEMOS[args.name][1]
     kwargs = {"seed": args.seed}
     if args.points is not None:
         if "points_per_surface" not in inspect.signature(make).parameters:
-            raise FoldmeshError(f"demo {args.name!r} is not made of random clouds; --points does not apply")
+            raise InputError(f"demo {args.name!r} is not made of random clouds; --points does not apply")
         kwargs["points_per_surface"] = args.points
     model, _ = make(**kwargs)
     # The demo goes through the model file like a user's model does; its inputs
@@ -156,15 +187,10 @@ def run_demo(args) -> int:
 
 
 def _formats(args) -> tuple[str, ...]:
-    """The ``--format`` values (repeatable, comma-separated), in order."""
-    from foldmesh.model import EXPORT_FORMATS
+    """The ``--format`` values (repeatable, comma-separated), in order, checked against the model's formats."""
+    from foldmesh.model import export_formats
 
-    formats = tuple(f.strip() for item in args.format for f in item.split(",") if f.strip())
-    unknown = [f for f in formats if f not in EXPORT_FORMATS]
-    if unknown:
-        raise FoldmeshError(f"--format {', '.join(unknown)}: not available; choose from {', '.join(EXPORT_FORMATS)} "
-                            "(mesh.vtu, surfaces.vtu and summary.json are always written)")
-    return formats
+    return export_formats([f.strip() for item in args.format for f in item.split(",") if f.strip()], label="--format")
 
 
 def add_extract_args(parser: argparse.ArgumentParser) -> None:
@@ -201,22 +227,13 @@ def add_compare_args(parser: argparse.ArgumentParser) -> None:
 
 def run_compare(args) -> int:
     """Mesh with TetGen and TetWild; exit code 1 when per-material volumes disagree."""
-    from dataclasses import replace
-
     from foldmesh.model import load_model
     from foldmesh.report import VOLUME_TOLERANCE, compare, write_comparison
 
-    model = load_model(args.model)
-    if args.refine_length is not None:
-        if not args.refine_length > 0:
-            raise FoldmeshError(f"--refine-length {args.refine_length} must be a positive length")
-        model = replace(model, mesh=replace(model.mesh, refine_length=args.refine_length))
-    reporter = _Reporter(args.quiet)
-    try:
+    model = _overridden(load_model(args.model), args)
+    with _Reporter(args.quiet) as reporter:
         comparison = compare(model, progress=reporter)
         written = write_comparison(comparison, args.output, progress=reporter)
-    finally:
-        reporter.finish()
     data = comparison.data
     if not args.quiet:
         console = reporter.console
@@ -242,11 +259,8 @@ def add_report_args(parser: argparse.ArgumentParser) -> None:
 def run_report(args) -> int:
     from foldmesh.report import write_report
 
-    reporter = _Reporter(args.quiet)
-    try:
+    with _Reporter(args.quiet) as reporter:
         path = write_report(args.folder, progress=reporter)
-    finally:
-        reporter.finish()
     if not args.quiet:
         reporter.console.print(f"wrote {path}")
     return 0
@@ -276,8 +290,26 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _write_traceback(exc: BaseException, argv) -> str:
+    """Write the traceback of ``exc`` to a new file in the temporary folder; say where (or why not)."""
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    try:
+        handle, path = tempfile.mkstemp(prefix=f"foldmesh-traceback-{stamp}-", suffix=".txt")
+        with os.fdopen(handle, "w", encoding="utf-8") as file:
+            file.write(f"foldmesh {__version__}, Python {sys.version.split()[0]} on {sys.platform}\n")
+            file.write(f"command: foldmesh {' '.join(map(str, sys.argv[1:] if argv is None else argv))}\n\n")
+            file.write("".join(traceback.format_exception(exc)))
+    except OSError as error:
+        return f"traceback not written: {_one_line(error)}"
+    return f"traceback written to {path}"
+
+
+def _one_line(exc: BaseException) -> str:
+    return " ".join(str(exc).split())
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Run the command line; returns the exit code."""
+    """Run the command line; returns the exit code (see the module docstring)."""
     args = build_parser().parse_args(argv)
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
                         format="%(levelname)s %(name)s: %(message)s")
@@ -285,7 +317,19 @@ def main(argv: list[str] | None = None) -> int:
         return args.handler(args)
     except FoldmeshError as exc:
         print(f"foldmesh: error: {exc}", file=sys.stderr)
-        return 2
+        return EXIT_ERROR
+    except KeyboardInterrupt:
+        print("foldmesh: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except OSError as exc:
+        # The file system refused (permissions, disk full, a folder where a file was expected): not a bug.
+        print(f"foldmesh: error: {_one_line(exc)}", file=sys.stderr)
+        return EXIT_ERROR
+    except Exception as exc:  # noqa: BLE001 - the one place that turns a bug into a report instead of a traceback
+        written = _write_traceback(exc, argv)
+        what = ": ".join(filter(None, [type(exc).__name__, _one_line(exc)]))
+        print(f"foldmesh: internal error: {what} ({written}; please report it)", file=sys.stderr)
+        return EXIT_INTERNAL
 
 
 if __name__ == "__main__":

@@ -1,13 +1,18 @@
-"""The command line: demo output files, and one clear error line for bad input with no output files."""
+"""The command line: demo output files, one clear error line for bad input with no output files, and one line
+naming an internal error (traceback in a file) for a bug."""
 
 from __future__ import annotations
 
 import json
+import re
+import tempfile
+from pathlib import Path
 
 import meshio
 import numpy as np
 import pytest
 
+from foldmesh import cli
 from foldmesh.cli import main
 
 BOX = "[0, 0, -1000, 2000, 1500, 0]"
@@ -97,7 +102,84 @@ def test_surface_outside_the_domain(tmp_path, capsys):
 
 def test_wrong_type(tmp_path, capsys):
     model = _write_model(tmp_path, extra='min_angle = "steep"')
-    _run_bad(tmp_path, capsys, model, "must be of type float")
+    _run_bad(tmp_path, capsys, model, "[mesh] min_angle = 'steep': must be a number, not str")
+
+
+def test_refine_length_override_is_checked_by_the_model(tmp_path, capsys):
+    model = _write_model(tmp_path)
+    out = tmp_path / "out"
+    for command in (["mesh", str(model)], ["compare", str(model)]):
+        assert main([*command, "-o", str(out), "-q", "--refine-length", "0"]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert err == ["foldmesh: error: [mesh] refine_length = 0.0: must be a positive length (model units)"], err
+        assert not out.exists()
+
+
+def test_unknown_format_flag_lists_the_formats(tmp_path, capsys):
+    model = _write_model(tmp_path)
+    assert main(["mesh", str(model), "-o", str(tmp_path / "out"), "-q", "--format", "exodus,nastran"]) == 2
+    line = capsys.readouterr().err.strip()
+    assert line.startswith("foldmesh: error: --format: ['nastran'] are not available; choose from ['vtu', 'exodus'")
+
+
+# --- unexpected exceptions: one line, a traceback file, distinct exit codes ----------------------------------
+
+
+def _failing(monkeypatch, tmp_path, exc: BaseException):
+    """Make ``foldmesh info`` raise ``exc``; tracebacks go to ``tmp_path``."""
+
+    def handler(args):
+        raise exc
+
+    monkeypatch.setitem(cli.COMMANDS, "info", (cli.add_info_args, handler, "raises"))
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+
+
+def test_an_unexpected_exception_is_one_line_naming_the_traceback_file(monkeypatch, tmp_path, capsys):
+    _failing(monkeypatch, tmp_path, ZeroDivisionError("boom\non two lines"))
+    code = main(["info", "anything.xyz"])
+    out, err = capsys.readouterr()
+    assert code == 3 and out == ""
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, lines
+    found = re.fullmatch(r"foldmesh: internal error: ZeroDivisionError: boom on two lines "
+                         r"\(traceback written to (.+foldmesh-traceback-\d{8}-\d{6}-.*\.txt); please report it\)",
+                         lines[0])
+    assert found, lines[0]
+    path = Path(found.group(1))
+    assert path.parent == tmp_path
+    text = path.read_text()
+    assert "Traceback (most recent call last)" in text and "ZeroDivisionError: boom" in text
+    assert "command: foldmesh info anything.xyz" in text and "foldmesh 0." in text
+    assert "Traceback" not in err
+
+
+def test_an_unwritable_traceback_still_gives_one_line(monkeypatch, tmp_path, capsys):
+    _failing(monkeypatch, tmp_path, KeyError("surface"))
+
+    def refuse(*args, **kwargs):
+        raise PermissionError("read-only")
+
+    monkeypatch.setattr(tempfile, "mkstemp", refuse)
+    assert main(["info", "x.xyz"]) == 3
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["foldmesh: internal error: KeyError: 'surface' (traceback not written: read-only; "
+                   "please report it)"], err
+
+
+def test_ctrl_c_is_one_line_and_exit_code_130(monkeypatch, tmp_path, capsys):
+    _failing(monkeypatch, tmp_path, KeyboardInterrupt())
+    assert main(["info", "x.xyz"]) == 130
+    assert capsys.readouterr().err.strip().splitlines() == ["foldmesh: interrupted"]
+    assert not list(tmp_path.glob("foldmesh-traceback-*"))
+
+
+def test_a_file_system_error_is_a_user_error_not_a_bug(monkeypatch, tmp_path, capsys):
+    _failing(monkeypatch, tmp_path, PermissionError(13, "Permission denied", "/out/mesh.vtu"))
+    assert main(["info", "x.xyz"]) == 2
+    assert capsys.readouterr().err.strip().splitlines() == [
+        "foldmesh: error: [Errno 13] Permission denied: '/out/mesh.vtu'"]
+    assert not list(tmp_path.glob("foldmesh-traceback-*"))
 
 
 def test_horizons_crossing_in_a_data_gap_are_named(tmp_path, capsys):
