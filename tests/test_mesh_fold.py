@@ -20,6 +20,7 @@ from foldmesh.io.output import write_result
 from foldmesh.model import Box
 from foldmesh.pipeline import mesh
 from foldmesh.surface import MeshSheet
+from foldmesh.surface.triangulated import sheet_from_mesh
 from foldmesh.surface.unfolded_mesh import MeshMapProjection, UnfoldedMeshSheet
 from foldmesh.unfold.mesh_unfold import orient_faces
 from helpers import distance_to_polylines, distance_to_triangles
@@ -93,14 +94,14 @@ def test_pca_stays_the_default_where_it_does_not_fold(recumbent):
 
     loops = mesh_loops(vertices[used], limb)
     frame, _ = parameterize(vertices[used], method="pca")
-    sheet = MeshSheet.from_mesh("limb", 1, "horizon", vertices[used], limb, loops, frame, LENGTH)
+    sheet = sheet_from_mesh("limb", 1, "horizon", vertices[used], limb, loops, frame, LENGTH)
     assert type(sheet) is MeshSheet and sheet.unfold == "pca"
     loops = mesh_loops(vertices, faces)
     frame, _ = parameterize(vertices, method="pca")
-    folded = MeshSheet.from_mesh("fold", 1, "horizon", vertices, faces, loops, frame, LENGTH)
+    folded = sheet_from_mesh("fold", 1, "horizon", vertices, faces, loops, frame, LENGTH)
     assert isinstance(folded, UnfoldedMeshSheet) and folded.unfold == "isomap"
     with pytest.raises(UnfoldError, match="surface 'fold': its projection onto the best-fit plane folds over"):
-        MeshSheet.from_mesh("fold", 1, "horizon", vertices, faces, loops, frame, LENGTH, unfold="pca")
+        sheet_from_mesh("fold", 1, "horizon", vertices, faces, loops, frame, LENGTH, unfold="pca")
 
 
 def test_orient_faces_repairs_mixed_orientation(recumbent):

@@ -19,6 +19,7 @@ from foldmesh.boundary import mesh_loops
 from foldmesh.datatypes import PointCloud, TriSurface
 from foldmesh.errors import SurfaceError
 from foldmesh.io._registry import polyline_extensions, surface_extensions
+from foldmesh.surface.triangulated import count_pieces
 from foldmesh.unfold import planarity
 
 __all__ = ["describe_file", "format_description", "PLANAR_RATIO"]
@@ -39,17 +40,7 @@ def _loops(vertices: np.ndarray, faces: np.ndarray, name: str) -> dict:
         return {"count": None, "problem": str(exc)}
     lengths = [float(np.linalg.norm(vertices[loop] - vertices[np.roll(loop, -1)], axis=1).sum()) for loop in loops]
     return {"count": len(loops), "vertices": [len(loop) for loop in loops], "lengths": lengths,
-            "pieces": _pieces(len(vertices), faces)}
-
-
-def _pieces(n: int, faces: np.ndarray) -> int:
-    """Number of edge-connected pieces of a triangulation."""
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
-    graph = coo_matrix((np.ones(2 * len(faces)), (faces[:, [0, 1]].ravel(), faces[:, [1, 2]].ravel())), shape=(n, n))
-    _, labels = connected_components(graph, directed=False)
-    return len(np.unique(labels[np.unique(faces)]))
+            "pieces": count_pieces(len(vertices), faces)}
 
 
 def describe_file(path) -> dict:

@@ -21,7 +21,7 @@ from foldmesh.model import Box, Model, SurfaceSpec
 from foldmesh.surface import routing
 from foldmesh.surface.fitted import FittedSurface
 from foldmesh.surface.interpolate import fit_height, merge_duplicates
-from foldmesh.surface.mesh_sheet import MeshSheet
+from foldmesh.surface.triangulated import sheet_from_mesh
 from foldmesh.surface.sheet import Sheet
 from foldmesh.tol import Tolerance
 
@@ -83,8 +83,7 @@ def _fit_mesh(spec: SurfaceSpec, data: TriSurface, marker: int, length: float) -
     pts = data.vertices
     frame, _ = unfold.parameterize(pts, method="pca")
     loops = boundary.mesh_loops(pts, data.faces, name=spec.name)
-    sheet = MeshSheet.from_mesh(spec.name, marker, spec.role, pts, data.faces, loops, frame, length,
-                                unfold=spec.unfold)
+    sheet = sheet_from_mesh(spec.name, marker, spec.role, pts, data.faces, loops, frame, length, unfold=spec.unfold)
     edges = pts[data.faces] - pts[np.roll(data.faces, -1, axis=1)]
     return FittedSurface(sheet, sheet.to_uv(sheet.loops[0]), unfold.planarity(pts), len(pts),
                          float(np.median(np.linalg.norm(edges, axis=2))), "mesh",

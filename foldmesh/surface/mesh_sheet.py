@@ -15,13 +15,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 
-from foldmesh.datatypes import PlaneFrame
-from foldmesh.errors import SurfaceError, UnfoldError
 from foldmesh.geometry.resample import subdivide_loop
-from foldmesh.surface.project import SurfaceProjection, remesh
+from foldmesh.surface.project import remesh
 from foldmesh.surface.sheet import Sheet
 
 __all__ = ["MeshSheet", "OUTLINE_GROWTH"]
@@ -30,17 +26,11 @@ __all__ = ["MeshSheet", "OUTLINE_GROWTH"]
 OUTLINE_GROWTH = 0.05
 
 
-def _pieces(n: int, faces: np.ndarray) -> int:
-    graph = coo_matrix((np.ones(2 * len(faces)), (faces[:, [0, 1]].ravel(), faces[:, [1, 2]].ravel())), shape=(n, n))
-    _, labels = connected_components(graph, directed=False)
-    return len(np.unique(labels[np.unique(faces)]))
-
-
 @dataclass(frozen=True, eq=False)
 class MeshSheet(Sheet):
     """A pre-triangulated surface as a finite sheet.
 
-    Build it with :meth:`from_mesh`.  Besides the :class:`Sheet` fields:
+    Build it with :func:`foldmesh.surface.triangulated.sheet_from_mesh`.  Besides the :class:`Sheet` fields:
 
     Parameters
     ----------
@@ -58,65 +48,6 @@ class MeshSheet(Sheet):
 
     #: The parameter plane is the PCA plane of the vertices.
     unfold = "pca"
-
-    @classmethod
-    def from_mesh(cls, name: str, marker: int, role: str, vertices, faces, loops, frame: PlaneFrame,
-                  length: float, *, unfold: str = "auto") -> "MeshSheet":
-        """A MeshSheet of a triangulated surface.
-
-        Parameters
-        ----------
-        name, marker, role, length
-            As for :class:`Sheet`.
-        vertices : (n, 3) float
-        faces : (m, 3) int
-        loops : sequence of (k,) int
-            Boundary loops as vertex indices, outer first
-            (:func:`foldmesh.boundary.mesh_loops`).
-        frame : PlaneFrame
-            Parameter plane; the projection onto it must be one-to-one.
-        unfold : {"auto", "pca", "isomap"}
-            ``"pca"``: the surface is a height field over ``frame``.
-            ``"isomap"``: an :class:`~foldmesh.surface.unfolded_mesh.UnfoldedMeshSheet`
-            in an unfolded map of the triangles.  ``"auto"``: PCA unless its
-            projection folds over, the unfolded map then.
-
-        Raises
-        ------
-        SurfaceError
-            The surface is closed (no loop) or made of several separate
-            pieces.
-        UnfoldError
-            Its projection onto ``frame`` folds over (``unfold="pca"``), or
-            its unfolded map does too.
-        """
-        vertices = np.array(vertices, dtype=float)
-        faces = np.array(faces, dtype=np.int64)
-        vertices.setflags(write=False)
-        faces.setflags(write=False)
-        if not len(loops):
-            raise SurfaceError(f"surface {name!r} is closed (every edge is shared by two triangles); a surface in a "
-                               "model must be open — remove the faces that close it")
-        pieces = _pieces(len(vertices), faces)
-        if pieces > 1:
-            raise SurfaceError(
-                f"surface {name!r} is made of {pieces} separate pieces (it has {len(loops)} boundary loops); "
-                "give each piece its own [[surface]] (foldmesh.io.gocad.read_objects splits a GOCAD file with "
-                "several objects), or set as_points = true"
-            )
-        indices = tuple(np.asarray(loop, dtype=np.int64) for loop in loops)
-        rings = tuple(vertices[loop] for loop in indices)
-        if unfold != "isomap":
-            try:
-                height = SurfaceProjection.from_mesh(frame, vertices, faces, name=name)
-                return cls(name, marker, role, frame, height, length, rings, vertices, faces, indices)
-            except UnfoldError:
-                if unfold == "pca":
-                    raise
-        from foldmesh.surface.unfolded_mesh import MeshMapProjection, UnfoldedMeshSheet
-
-        height = MeshMapProjection.from_mesh(vertices, faces, name=name)
-        return UnfoldedMeshSheet(name, marker, role, frame, height, length, rings, vertices, faces, indices)
 
     def rings(self, spacing: float) -> list[np.ndarray]:
         """The loops, every edge split into equal parts no longer than ``spacing``: list of (k, 3).

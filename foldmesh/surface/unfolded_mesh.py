@@ -134,8 +134,8 @@ class MeshMapProjection:
 class UnfoldedMeshSheet(MeshSheet):
     """A :class:`MeshSheet` parameterized by an unfolded map of its triangles; ``height`` is a MeshMapProjection.
 
-    Build it with :meth:`MeshSheet.from_mesh` (``unfold="auto"`` or
-    ``"isomap"``).  ``frame`` is the PCA plane, kept for reports only.
+    Build it with :func:`foldmesh.surface.triangulated.sheet_from_mesh`
+    (``unfold="auto"`` or ``"isomap"``).  ``frame`` is the PCA plane, kept for reports only.
     """
 
     #: How the parameter plane was made, for summary.json.

@@ -14,6 +14,7 @@ from foldmesh.datasets.folds import Fold, upright_fold
 from foldmesh.errors import SurfaceError, UnfoldError
 from foldmesh.surface import MeshSheet, SurfaceProjection, remesh
 from foldmesh.surface.mesh_sheet import OUTLINE_GROWTH
+from foldmesh.surface.triangulated import sheet_from_mesh
 from foldmesh.unfold import parameterize
 from helpers import UTM, distance_to_polylines, distance_to_triangles, l_patch
 
@@ -166,7 +167,7 @@ def test_gentle_fold_projects_and_remeshes_on_itself():
 @pytest.fixture(scope="module")
 def sheet(patch):
     vertices, faces, loops, frame, *_ = patch
-    return MeshSheet.from_mesh("L", 3, "fault", vertices, faces, loops, frame, 50.0)
+    return sheet_from_mesh("L", 3, "fault", vertices, faces, loops, frame, 50.0)
 
 
 def test_mesh_sheet_loops_rings_and_working_mesh(sheet, patch):
@@ -207,6 +208,6 @@ def test_mesh_sheet_refuses_pieces_and_closed_surfaces(patch):
     both = np.vstack([faces, faces + len(vertices)])
     frame2, _ = parameterize(two)
     with pytest.raises(SurfaceError, match=r"surface 'twins' is made of 2 separate pieces \(it has 4 boundary loops"):
-        MeshSheet.from_mesh("twins", 1, "horizon", two, both, mesh_loops(two, both), frame2, 50.0)
+        sheet_from_mesh("twins", 1, "horizon", two, both, mesh_loops(two, both), frame2, 50.0)
     with pytest.raises(SurfaceError, match="'box' is closed"):
-        MeshSheet.from_mesh("box", 1, "horizon", vertices, faces, [], frame, 50.0)
+        sheet_from_mesh("box", 1, "horizon", vertices, faces, [], frame, 50.0)
