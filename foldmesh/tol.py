@@ -18,7 +18,15 @@ import numpy as np
 
 from foldmesh.errors import InputError
 
-__all__ = ["Tolerance", "EDGE_ON_AREA", "VERTEX_SLACK"]
+__all__ = [
+    "Tolerance",
+    "EDGE_ON_AREA",
+    "VERTEX_SLACK",
+    "COINCIDENT_SPACING",
+    "DOUBLED_SPACING",
+    "TRIPLE_POINT_REACH",
+    "EXTENDED_AREA",
+]
 
 #: Relative area (to the squared extent of a triangulated surface in its parameter plane) below which an input
 #: triangle is seen edge-on there, so the projection is not one-to-one.  A conditioning threshold of the
@@ -29,6 +37,19 @@ EDGE_ON_AREA = 1e-12
 #: twice the snapping shift: the round-off of centring and restoring local coordinates.  More means TetGen merged
 #: or moved the vertex (near-duplicate vertices).
 VERTEX_SLACK = 1e-9
+#: Relative distance (to a cloud's point spacing) under which a neighbour is the point itself (a duplicate): it
+#: gives no direction, so the angular-gap test skips it.
+COINCIDENT_SPACING = 1e-9
+#: Relative distance (to a cloud's point spacing) under which two consecutive vertices of a boundary loop are one
+#: point visited twice: real boundary points are about one spacing apart.
+DOUBLED_SPACING = 0.25
+#: How far, in snap distances, a triple point found on two lines of one surface may lie from the third line: that
+#: line is cut from the other two surfaces' working meshes, whose interpolation differs by far more than the snap
+#: distance; farther than this, the third line is another line.
+TRIPLE_POINT_REACH = 1e3
+#: Relative area (to a surface's total area) above which the surface counts as extended past its data in the
+#: summary: below it the "extension" is the triangulation rounding the data's boundary.
+EXTENDED_AREA = 1e-3
 
 
 @dataclass(frozen=True)

@@ -41,6 +41,7 @@ from scipy.spatial import cKDTree
 from foldmesh.geometry.validate import as_points
 from foldmesh.errors import SurfaceError
 from foldmesh.geometry.neighbors import Neighbourhood, chord_tilt, neighbourhood, orient_normals, surface_graph
+from foldmesh.tol import COINCIDENT_SPACING, DOUBLED_SPACING
 
 __all__ = ["angular_gaps", "angular_gap_loop", "GAP_NEIGHBOURS", "MAX_GAP"]
 
@@ -102,7 +103,7 @@ def angular_gaps(points, *, k: int = GAP_NEIGHBOURS,
     idx = hood.indices[:, :k]
     offsets = points[idx] - points[:, None, :]
     length = np.linalg.norm(offsets, axis=2)
-    tiny = 1e-9 * max(hood.spacing, 1e-300)
+    tiny = COINCIDENT_SPACING * max(hood.spacing, 1e-300)
     units = (offsets / np.maximum(length, tiny)[..., None]).reshape(-1, 3)
     own = np.repeat(hood.normals, k, axis=0)
     tilt = chord_tilt(units, own, hood.normals[idx].reshape(-1, 3)).reshape(idx.shape)
@@ -190,7 +191,7 @@ def angular_gap_loop(
     for attempt in range(_ATTEMPTS):
         for loop in _shortest_cycles(points, normals, tangents, gaps, flagged, radius, _RADIUS * hood.sampling):
             loop = _keep_corners(points, loop, flagged[gaps[flagged] > CORNER_GAP], normals, outward, radius)
-            loop = _drop_doubled(points, loop, 0.25 * hood.spacing)
+            loop = _drop_doubled(points, loop, DOUBLED_SPACING * hood.spacing)
             loop = _untangle(points, loop, normals, tangents)
             if len(loop) < 8:
                 continue  # a few stray points circling: no boundary (a closed surface)

@@ -19,6 +19,7 @@ import numpy as np
 from foldmesh.geometry.intersect import chain_segments, intersect_meshes
 from foldmesh.geometry.resample import resample_loop, resample_polyline
 from foldmesh.geometry.segments import clip_polyline, polyline_segments, segment_crossings
+from foldmesh.tol import TRIPLE_POINT_REACH
 
 __all__ = ["Line", "intersection_lines", "insert_triple_points", "resample_lines", "loop_lines"]
 
@@ -178,7 +179,7 @@ def _find_line(pair, p, lines, tol):
         i, t, dist = _nearest_segment(polyline_segments(line.points, line.closed), p)
         if best is None or dist < best[0]:
             best = (dist, k, i, t)
-    if best is None or best[0] > 1e3 * tol:
+    if best is None or best[0] > TRIPLE_POINT_REACH * tol:
         return None
     return best[1], best[2], best[3]
 
