@@ -15,9 +15,18 @@ from foldmesh.errors import InputError
 __all__ = ["PointCloud", "TriSurface", "Polyline", "Boundary", "PLC", "TetMesh"]
 
 
+# (dtype, ndim, width) of each kind of array the dataclasses hold.
+_XYZ = (float, 2, 3)  # coordinates, (n, 3)
+_TRIPLES = (np.int64, 2, 3)  # triangles, (m, 3)
+_QUADS = (np.int64, 2, 4)  # tetrahedra, (m, 4)
+_PAIRS = (np.int64, 2, 2)  # segments or face-to-tet pairs, (m, 2)
+_IDS = (np.int64, 1, None)  # markers, material ids, indices, (m,)
+_VECTOR = (float, 1, 3)  # one point or direction, (3,)
+
+
 def _frozen_array(value, name: str, *, dtype, ndim: int, width: int | None, owner: str = "") -> np.ndarray:
     """A read-only copy of ``value`` as ``dtype``, after checking its shape; ``owner`` names the object in errors."""
-    shape = "(n,)" if ndim == 1 else f"(n, {width})"
+    shape = (f"({width},)" if width else "(n,)") if ndim == 1 else f"(n, {width})"
     where = f"{owner}: " if owner else ""
     try:
         array = np.array(value, dtype=dtype, copy=True)
@@ -27,6 +36,13 @@ def _frozen_array(value, name: str, *, dtype, ndim: int, width: int | None, owne
         raise InputError(f"{where}{name} must have shape {shape}, got {array.shape}")
     array.setflags(write=False)
     return array
+
+
+def _freeze(obj, owner: str, **kinds) -> None:
+    """Replace each named field of the frozen ``obj`` by a checked read-only array of its kind (``_XYZ`` ...)."""
+    for name, (dtype, ndim, width) in kinds.items():
+        array = _frozen_array(getattr(obj, name), name, dtype=dtype, ndim=ndim, width=width, owner=owner)
+        object.__setattr__(obj, name, array)
 
 
 def _owner(kind: str, name: str) -> str:
@@ -49,9 +65,7 @@ class PointCloud:
     name: str = ""
 
     def __post_init__(self) -> None:
-        owner = _owner("PointCloud", self.name)
-        object.__setattr__(self, "points", _frozen_array(self.points, "points", dtype=float, ndim=2, width=3,
-                                                         owner=owner))
+        _freeze(self, _owner("PointCloud", self.name), points=_XYZ)
 
     def __len__(self) -> int:
         return len(self.points)
@@ -75,10 +89,7 @@ class TriSurface:
 
     def __post_init__(self) -> None:
         owner = _owner("TriSurface", self.name)
-        object.__setattr__(self, "vertices", _frozen_array(self.vertices, "vertices", dtype=float, ndim=2, width=3,
-                                                           owner=owner))
-        object.__setattr__(self, "faces", _frozen_array(self.faces, "faces", dtype=np.int64, ndim=2, width=3,
-                                                        owner=owner))
+        _freeze(self, owner, vertices=_XYZ, faces=_TRIPLES)
         if self.faces.size and (self.faces.min() < 0 or self.faces.max() >= len(self.vertices)):
             raise InputError(f"{owner}: faces index vertices {int(self.faces.min())}..{int(self.faces.max())}, "
                              f"outside 0..{len(self.vertices) - 1}; every face must name three of its vertices")
@@ -101,8 +112,7 @@ class Polyline:
     name: str = ""
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "points", _frozen_array(self.points, "points", dtype=float, ndim=2, width=3,
-                                                         owner=_owner("Polyline", self.name)))
+        _freeze(self, _owner("Polyline", self.name), points=_XYZ)
 
     @property
     def length(self) -> float:
@@ -127,8 +137,7 @@ class Boundary:
     corners: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "points", _frozen_array(self.points, "points", dtype=float, ndim=2, width=3))
-        object.__setattr__(self, "corners", _frozen_array(self.corners, "corners", dtype=np.int64, ndim=1, width=None))
+        _freeze(self, "Boundary", points=_XYZ, corners=_IDS)
 
 
 @dataclass(frozen=True)
@@ -151,10 +160,7 @@ class PLC:
     segments: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), dtype=np.int64))
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "vertices", _frozen_array(self.vertices, "vertices", dtype=float, ndim=2, width=3))
-        object.__setattr__(self, "triangles", _frozen_array(self.triangles, "triangles", dtype=np.int64, ndim=2, width=3))
-        object.__setattr__(self, "markers", _frozen_array(self.markers, "markers", dtype=np.int64, ndim=1, width=None))
-        object.__setattr__(self, "segments", _frozen_array(self.segments, "segments", dtype=np.int64, ndim=2, width=2))
+        _freeze(self, "PLC", vertices=_XYZ, triangles=_TRIPLES, markers=_IDS, segments=_PAIRS)
         if len(self.markers) != len(self.triangles):
             raise InputError(f"PLC has {len(self.triangles)} triangles but {len(self.markers)} markers: give one "
                              "facet marker per triangle")
@@ -188,12 +194,8 @@ class TetMesh:
     face_tets: np.ndarray
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "points", _frozen_array(self.points, "points", dtype=float, ndim=2, width=3))
-        object.__setattr__(self, "tets", _frozen_array(self.tets, "tets", dtype=np.int64, ndim=2, width=4))
-        object.__setattr__(self, "material_ids", _frozen_array(self.material_ids, "material_ids", dtype=np.int64, ndim=1, width=None))
-        object.__setattr__(self, "faces", _frozen_array(self.faces, "faces", dtype=np.int64, ndim=2, width=3))
-        object.__setattr__(self, "facet_markers", _frozen_array(self.facet_markers, "facet_markers", dtype=np.int64, ndim=1, width=None))
-        object.__setattr__(self, "face_tets", _frozen_array(self.face_tets, "face_tets", dtype=np.int64, ndim=2, width=2))
+        _freeze(self, "TetMesh", points=_XYZ, tets=_QUADS, material_ids=_IDS, faces=_TRIPLES, facet_markers=_IDS,
+                face_tets=_PAIRS)
         if self.tets.size and (self.tets.min() < 0 or self.tets.max() >= len(self.points)):
             raise InputError(f"TetMesh tets index points outside 0..{len(self.points) - 1}")
         if len(self.material_ids) != len(self.tets):
@@ -220,8 +222,7 @@ class PlaneFrame:
     axes: np.ndarray
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "origin", _frozen_array(self.origin, "origin", dtype=float, ndim=1, width=3))
-        object.__setattr__(self, "axes", _frozen_array(self.axes, "axes", dtype=float, ndim=2, width=3))
+        _freeze(self, "PlaneFrame", origin=_VECTOR, axes=_XYZ)
 
     def to_local(self, points: np.ndarray) -> np.ndarray:
         """(n, 3) model coordinates -> (n, 3) local ``(u, v, w)``."""

@@ -368,11 +368,13 @@ class UnitSpec:
         name = _name("[[unit]]", self.name)
         label = f"unit {name!r}"
         mid = self.material_id
-        if isinstance(mid, (bool, np.bool_)) or not isinstance(mid, (int, np.integer)) or not 0 <= mid <= MAX_MATERIAL_ID:
-            raise _fail(label, "material_id", mid, f"must be an integer in 0..{MAX_MATERIAL_ID} (MaterialIDs are int32)")
+        integer = isinstance(mid, (int, np.integer)) and not isinstance(mid, (bool, np.bool_))
+        if not (integer and 0 <= mid <= MAX_MATERIAL_ID):
+            raise _fail(label, "material_id", mid,
+                        f"must be an integer in 0..{MAX_MATERIAL_ID} (MaterialIDs are int32)")
         seeds = self.seeds
-        if not isinstance(seeds, (list, tuple, np.ndarray)) or (len(seeds) == 3 and not isinstance(seeds[0], (
-                list, tuple, np.ndarray))):
+        sequence = (list, tuple, np.ndarray)
+        if not isinstance(seeds, sequence) or (len(seeds) == 3 and not isinstance(seeds[0], sequence)):
             raise _fail(label, "seeds", seeds, "must be a list of [x, y, z] points (one seed: seeds=[(x, y, z)])")
         _set(self, material_id=int(mid), seeds=tuple(_point(label, f"seed #{k + 1}", p) for k, p in enumerate(seeds)))
 
@@ -479,9 +481,10 @@ def _check_bounded_by(surfaces: tuple[SurfaceSpec, ...]) -> None:
     for s in surfaces:
         bad = [n for n in s.bounded_by or () if n not in faults or n == s.name]
         if bad:
+            others = [f for f in faults if f != s.name]
             raise ModelError(f"surface {s.name!r} bounded_by = {list(s.bounded_by)}: {bad} "
                              f"{'is not a fault' if len(bad) == 1 else 'are not faults'} of the model; name "
-                             f"[[surface]] entries with role = \"fault\" (the faults: {[f for f in faults if f != s.name]})")
+                             f"[[surface]] entries with role = \"fault\" (the faults: {others})")
 
 
 # --- TOML --------------------------------------------------------------------------------------
