@@ -302,8 +302,8 @@ class SurfaceSpec:
         if self.source is None and self.data is None:
             raise ModelError(f"{label} has no source: give `source` (a data file) or `data` (a PointCloud or "
                              "TriSurface)")
-        if self.data is not None and not isinstance(self.data, (PointCloud, TriSurface)):
-            raise ModelError(f"{label} data must be a PointCloud or a TriSurface, got {type(self.data).__name__}")
+        if self.data is not None:
+            _check_data(label, self.data)
         smoothing = _number(label, "smoothing", self.smoothing)
         if not (np.isfinite(smoothing) and smoothing >= 0):
             raise _fail(label, "smoothing", self.smoothing, "must be a finite number >= 0 (0 interpolates exactly)")
@@ -319,6 +319,19 @@ class SurfaceSpec:
                              "triangle are the boundary), but "
                              + ("as_points = true" if self.as_points else "its data hold only points")
                              + '; use boundary = "alpha" or "convex" for a cloud')
+
+
+def _check_data(label: str, data) -> None:
+    """In-memory surface data: a PointCloud or TriSurface of at least 3 finite points (files: see foldmesh.io)."""
+    if not isinstance(data, (PointCloud, TriSurface)):
+        raise ModelError(f"{label} data must be a PointCloud or a TriSurface, got {type(data).__name__}")
+    points = data.points if isinstance(data, PointCloud) else data.vertices
+    bad = ~np.all(np.isfinite(points), axis=1)
+    if np.any(bad):
+        raise ModelError(f"{label}: {int(bad.sum())} point(s) with NaN or infinite coordinates "
+                         f"(first: row {int(np.flatnonzero(bad)[0]) + 1}); remove or fill those rows")
+    if len(points) < 3:
+        raise ModelError(f"{label}: {len(points)} point(s) given, at least 3 are needed")
 
 
 @dataclass(frozen=True)
@@ -528,6 +541,8 @@ def load_model(path) -> Model:
         document = tomllib.loads(path.read_text(encoding="utf-8"))
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise ModelError(f"{path}: not a valid TOML file ({exc}); fix the syntax at the place named") from None
+    except OSError as exc:
+        raise ModelError(f"{path}: cannot be read ({exc.strerror or exc}); check its permissions") from None
     return model_from_dict(document, base=path.parent, where=str(path), path=path)
 
 

@@ -101,6 +101,18 @@ def test_errors_are_foldmesh_and_value_errors(base):
         model_from_dict(_doc(mesh={"x": 1}), base=base)
 
 
+def test_an_unreadable_model_file_is_a_model_error(tmp_path, monkeypatch):
+    path = tmp_path / "m.toml"
+    path.write_text("[mesh]\n")
+
+    def refuse(*args, **kwargs):
+        raise PermissionError(13, "Permission denied")
+
+    monkeypatch.setattr(Path, "read_text", refuse)
+    with pytest.raises(ModelError, match=r"m\.toml: cannot be read \(Permission denied\); check its permissions"):
+        load_model(path)
+
+
 def test_invalid_toml_names_the_file(tmp_path):
     path = tmp_path / "m.toml"
     path.write_text("[mesh\nrefine_length = 1")
@@ -188,6 +200,9 @@ def test_mesh_options_normalise_numbers():
         ({"bounded_by": [1]}, r"bounded_by = \[1\]: must be a list of surface names"),
         ({"source": 3, "data": None}, "source = 3: must be a file path"),
         ({"boundary": "mesh"}, r"surface 's': boundary = \"mesh\" needs a triangulated source.*its data hold only"),
+        ({"data": PointCloud(np.ones((2, 3)))}, "surface 's': 2 point\\(s\\) given, at least 3 are needed"),
+        ({"data": PointCloud([[0, 0, 0], [1, 0, 0], [0, np.inf, 0], [0, 0, np.nan]])},
+         r"surface 's': 2 point\(s\) with NaN or infinite coordinates \(first: row 3\); remove or fill"),
         ({"boundary": "mesh", "as_points": True, "data": TriSurface(np.eye(3), [[0, 1, 2]])},
          r"boundary = \"mesh\" needs a triangulated source.*as_points = true"),
     ],
