@@ -228,7 +228,8 @@ def add_compare_args(parser: argparse.ArgumentParser) -> None:
 def run_compare(args) -> int:
     """Mesh with TetGen and TetWild; exit code 1 when per-material volumes disagree."""
     from foldmesh.model import load_model
-    from foldmesh.report import VOLUME_TOLERANCE, compare, write_comparison
+    from foldmesh.pipeline import compare
+    from foldmesh.report import VOLUME_TOLERANCE, write_comparison
 
     model = _overridden(load_model(args.model), args)
     with _Reporter(args.quiet) as reporter:
