@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import io
 import os
+from contextlib import contextmanager
 
 import numpy as np
 
@@ -94,54 +95,60 @@ def render_views(
     if marker_range is None:
         inner = facet_markers[internal]
         marker_range = (int(inner.min()), int(inner.max())) if len(inner) else (0, 1)
-    marks = marker_range
     mat_style = {"scalars": "MaterialIDs", "cmap": "tab10", "clim": (ids[0] - 0.5, ids[1] + 0.5),
                  "n_colors": max(ids[1] - ids[0] + 1, 2), "show_scalar_bar": False}
-    bounds = grid.bounds
-    out = {}
+    surf = unstructured_grid(local, faces[internal], VTK_TRIANGLE)
+    surf.cell_data["FacetMarkers"] = np.asarray(facet_markers[internal], dtype=np.int32)
+    count = min(len(tets), max(10, int(np.ceil(worst_fraction * len(tets)))))
+    worst = np.argsort(min_dihedral, kind="stable")[:count]
+    return {"exterior": _exterior(pv, grid, window_size, mat_style),
+            "clipped": _clipped(pv, grid, surf, window_size, mat_style, marker_range),
+            "worst": _worst(pv, grid, window_size, worst)}
 
-    plotter = pv.Plotter(off_screen=True, window_size=window_size)
+
+@contextmanager
+def _plotter(pv, **options):
+    """An off-screen plotter, closed on leaving."""
+    plotter = pv.Plotter(off_screen=True, **options)
     try:
-        plotter.add_mesh(grid.extract_surface(algorithm="dataset_surface"), show_edges=True, edge_color="#333333",
-                         line_width=0.5, **mat_style)
-        _finish(plotter, bounds)
-        out["exterior"] = _png(plotter.screenshot(return_img=True))
+        yield plotter
     finally:
         plotter.close()
 
+
+def _exterior(pv, grid, window_size, mat_style: dict) -> bytes:
+    with _plotter(pv, window_size=window_size) as plotter:
+        plotter.add_mesh(grid.extract_surface(algorithm="dataset_surface"), show_edges=True, edge_color="#333333",
+                         line_width=0.5, **mat_style)
+        _finish(plotter, grid.bounds)
+        return _png(plotter.screenshot(return_img=True))
+
+
+def _clipped(pv, grid, surf, window_size, mat_style: dict, marks: tuple[int, int]) -> bytes:
+    bounds = grid.bounds
     cy = 0.5 * (bounds[2] + bounds[3])
-    plotter = pv.Plotter(off_screen=True, window_size=(2 * window_size[0], window_size[1]), shape=(1, 2),
-                         border=False)
-    try:
+    with _plotter(pv, window_size=(2 * window_size[0], window_size[1]), shape=(1, 2), border=False) as plotter:
         back = grid.clip(normal=(0.0, 1.0, 0.0), origin=(0.0, cy, 0.0), crinkle=True, invert=False)
         if back.n_cells:
             plotter.add_mesh(back, show_edges=True, edge_color="#333333", line_width=0.4, **mat_style)
         _finish(plotter, bounds)
         plotter.subplot(0, 1)
-        surf = unstructured_grid(local, faces[internal], VTK_TRIANGLE)
-        surf.cell_data["FacetMarkers"] = np.asarray(facet_markers[internal], dtype=np.int32)
         if surf.n_cells:
             plotter.add_mesh(surf, scalars="FacetMarkers", cmap="Set2", clim=(marks[0] - 0.5, marks[1] + 0.5),
                              n_colors=max(marks[1] - marks[0] + 1, 2), show_edges=True, edge_color="#555555",
                              line_width=0.3, show_scalar_bar=False)
         plotter.add_mesh(grid.outline(), color="black")
         _finish(plotter, bounds, elevation=0.35)
-        out["clipped"] = _png(plotter.screenshot(return_img=True))
-    finally:
-        plotter.close()
+        return _png(plotter.screenshot(return_img=True))
 
-    plotter = pv.Plotter(off_screen=True, window_size=window_size)
-    try:
-        count = min(len(tets), max(10, int(np.ceil(worst_fraction * len(tets)))))
-        worst = np.argsort(min_dihedral, kind="stable")[:count]
+
+def _worst(pv, grid, window_size, worst: np.ndarray) -> bytes:
+    with _plotter(pv, window_size=window_size) as plotter:
         plotter.add_mesh(grid.extract_surface(algorithm="dataset_surface"), color="#bbbbbb", opacity=0.12)
         plotter.add_mesh(grid.outline(), color="black")
         plotter.add_mesh(grid.extract_cells(worst), color="#d62728", show_edges=True, edge_color="black")
-        _finish(plotter, bounds)
-        out["worst"] = _png(plotter.screenshot(return_img=True))
-    finally:
-        plotter.close()
-    return out
+        _finish(plotter, grid.bounds)
+        return _png(plotter.screenshot(return_img=True))
 
 
 def _finish(plotter, bounds, elevation: float = 0.9) -> None:

@@ -31,6 +31,8 @@ import logging
 import tempfile
 
 import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 
 from foldmesh.datatypes import PLC
 from foldmesh.errors import MeshingError
@@ -148,10 +150,6 @@ def recover_regions(
     unique_faces, pair = _face_pairs(tets)
     two = pair[:, 1] >= 0
     on_plc, nearest = _on_plc(points, unique_faces, plc_vertices, plc_triangles, plc_markers, distance)
-
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
     open_ = two & ~on_plc
     graph = coo_matrix((np.ones(int(open_.sum())), (pair[open_, 0], pair[open_, 1])), shape=(len(tets),) * 2)
     _, labels = connected_components(graph, directed=False)
@@ -162,12 +160,8 @@ def recover_regions(
     if not np.any(inside):
         raise MeshingError("TetWild's mesh has no tetrahedron inside the PLC: its surface does not close the domain; "
                            "try a smaller refine_length, or mesher = \"tetgen\"")
-    # Compartments numbered 1..c in order of their first tetrahedron, as a stable labelling.
     kept = np.flatnonzero(inside)
-    _, first_tet, compact = np.unique(labels[kept], return_index=True, return_inverse=True)
-    rank = np.empty(len(first_tet), dtype=np.int64)
-    rank[np.argsort(first_tet)] = np.arange(len(first_tet))
-    attributes = (rank[compact.reshape(-1)] + 1).astype(float)
+    attributes = _number_compartments(labels[kept])
     new_index = np.full(len(tets), -1, dtype=np.int64)
     new_index[kept] = np.arange(len(kept))
 
@@ -177,22 +171,36 @@ def recover_regions(
     swap = face_tets[:, 0] < 0
     face_tets[swap] = face_tets[swap][:, ::-1]
     face_markers = np.asarray(plc_markers, dtype=np.int64)[nearest[marked]]
-    # A surface with free edges (a finite fault) may have one compartment on both
-    # sides; a closed one separating a compartment from itself means a leak.
-    both = (face_tets[:, 1] >= 0) & ~np.isin(face_markers, _open_markers(plc_triangles, plc_markers))
-    same = both.copy()
-    same[both] = attributes[face_tets[both, 0]] == attributes[face_tets[both, 1]]
-    if np.any(same):
-        raise MeshingError(f"{int(same.sum())} TetWild face(s) on the PLC have the same compartment on both sides: "
-                           "its surface leaks between compartments; try a smaller refine_length, or "
-                           "mesher = \"tetgen\"")
-
+    _check_no_leak(attributes, face_tets, face_markers, _open_markers(plc_triangles, plc_markers))
     used, remap = np.unique(tets[kept], return_inverse=True)
     remap = remap.reshape(-1, 4)
     lookup = np.full(len(points), -1, dtype=np.int64)
     lookup[used] = np.arange(len(used))
     return VolumeMesh(np.asarray(points, dtype=float)[used], remap, attributes, lookup[unique_faces[marked]],
                       face_markers, face_tets)
+
+
+def _number_compartments(labels: np.ndarray) -> np.ndarray:
+    """Compartments 1..c (as float attributes) in order of their first tetrahedron, as a stable labelling."""
+    _, first_tet, compact = np.unique(labels, return_index=True, return_inverse=True)
+    rank = np.empty(len(first_tet), dtype=np.int64)
+    rank[np.argsort(first_tet)] = np.arange(len(first_tet))
+    return (rank[compact.reshape(-1)] + 1).astype(float)
+
+
+def _check_no_leak(attributes: np.ndarray, face_tets: np.ndarray, face_markers: np.ndarray,
+                   open_markers: np.ndarray) -> None:
+    """A closed surface with one compartment on both sides means TetWild's surface leaks.
+
+    A surface with free edges (a finite fault) may have one compartment on both sides.
+    """
+    both = (face_tets[:, 1] >= 0) & ~np.isin(face_markers, open_markers)
+    same = both.copy()
+    same[both] = attributes[face_tets[both, 0]] == attributes[face_tets[both, 1]]
+    if np.any(same):
+        raise MeshingError(f"{int(same.sum())} TetWild face(s) on the PLC have the same compartment on both sides: "
+                           "its surface leaks between compartments; try a smaller refine_length, or "
+                           "mesher = \"tetgen\"")
 
 
 def _face_pairs(tets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
