@@ -1,10 +1,28 @@
-"""Shared fixtures: meshed demo models, computed once per session."""
+"""Shared fixtures: meshed demo models, computed once per session; tests that use them are marked ``slow``.
+
+``slow`` marks every test that runs the pipeline (``foldmesh.mesh``, the CLI's
+``mesh``, ``demo``, ``batch`` or ``compare``), directly or through a fixture:
+the session fixtures below are handled here, other tests carry the mark
+themselves (``pytestmark`` for modules that are end-to-end throughout).
+``pytest -m "not slow"`` is the quick unit run; plain ``pytest`` (and
+``./run.sh test``) runs everything.
+"""
 
 from __future__ import annotations
 
 import pytest
 
 from helpers import UTM
+
+
+#: Fixtures of this file that run the pipeline (directly or through another one).
+MESHING_FIXTURES = frozenset({"demo", "demo_utm", "demo_written", "single_horizon"})
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        if MESHING_FIXTURES.intersection(getattr(item, "fixturenames", ())):
+            item.add_marker(pytest.mark.slow)
 
 
 def mesh(model):

@@ -76,17 +76,20 @@ def test_unknown_key_lists_the_allowed_ones(tmp_path, capsys):
     assert "refine_length" in line and "max_radius_edge" in line
 
 
+@pytest.mark.slow
 def test_too_few_points(tmp_path, capsys):
     model = _write_model(tmp_path, rows="x y z\n0 0 -500\n10 0 -500\n")
     _run_bad(tmp_path, capsys, model, "2")
 
 
+@pytest.mark.slow
 def test_nan_rows(tmp_path, capsys):
     rows = "x y z\n" + "\n".join(f"{x} {y} -500" for x, y in _cloud(20)[:, :2]) + "\n5 5 nan\n"
     model = _write_model(tmp_path, rows=rows)
     _run_bad(tmp_path, capsys, model, "line 22")
 
 
+@pytest.mark.slow
 def test_duplicate_points_that_leave_too_few(tmp_path, capsys):
     rows = np.array([[0.0, 0.0, -500.0], [2000.0, 1500.0, -480.0]] * 30)
     rows[::2, 2] += np.linspace(0, 1, 30)  # same x, y, different z
@@ -94,6 +97,7 @@ def test_duplicate_points_that_leave_too_few(tmp_path, capsys):
     _run_bad(tmp_path, capsys, model, "after merging duplicates")
 
 
+@pytest.mark.slow
 def test_surface_outside_the_domain(tmp_path, capsys):
     rows = _cloud() + [0, 0, 5000]
     model = _write_model(tmp_path, rows=rows)
@@ -182,6 +186,7 @@ def test_a_file_system_error_is_a_user_error_not_a_bug(monkeypatch, tmp_path, ca
     assert not list(tmp_path.glob("foldmesh-traceback-*"))
 
 
+@pytest.mark.slow
 def test_horizons_crossing_in_a_data_gap_are_named(tmp_path, capsys):
     rng = np.random.default_rng(3)
     west = rng.random((300, 2)) * [1000, 1500]
@@ -212,6 +217,7 @@ def demo_run(tmp_path_factory):
     return code, out
 
 
+@pytest.mark.slow
 def test_demo_writes_the_three_files(demo_run):
     code, out = demo_run
     assert code == 0
@@ -220,6 +226,7 @@ def test_demo_writes_the_three_files(demo_run):
     assert not list(out.glob(".foldmesh-*"))
 
 
+@pytest.mark.slow
 def test_demo_files_carry_the_contract_arrays(demo_run):
     _, out = demo_run
     volume = meshio.read(out / "mesh.vtu")
@@ -240,6 +247,7 @@ def test_demo_files_carry_the_contract_arrays(demo_run):
     assert set(summary["timings_s"]) >= {"load", "intersect", "volume"}
 
 
+@pytest.mark.slow
 def test_progress_is_shown(tmp_path, capsys):
     model = _write_model(tmp_path)
     code = main(["mesh", str(model), "-o", str(tmp_path / "out")])
@@ -250,6 +258,7 @@ def test_progress_is_shown(tmp_path, capsys):
     assert "done volume in" in err
 
 
+@pytest.mark.slow
 def test_names_are_field_data(demo_run):
     _, out = demo_run
     volume = meshio.read(out / "mesh.vtu")

@@ -56,6 +56,7 @@ def test_unknown_export_format_lists_the_choices(tmp_path):
         Model("m", (SurfaceSpec("s", source="s.xyz"),), export=("nastran",))
 
 
+@pytest.mark.slow
 def test_format_flag_overrides_the_model_file(tmp_path):
     source = _model(tmp_path, '[export]\nformats = ["gmsh"]')
     assert main(["mesh", str(source), "-o", str(tmp_path / "from_file"), "-q"]) == 0

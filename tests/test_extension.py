@@ -14,6 +14,8 @@ from foldmesh.pipeline import mesh
 from foldmesh.plc import edge_incidence
 from foldmesh.geometry.quality import tet_volumes
 
+pytestmark = pytest.mark.slow  # end-to-end: every test here runs the pipeline
+
 BOX = Box((0.0, 0.0, -1000.0), (2000.0, 1500.0, 0.0))
 
 

@@ -14,6 +14,8 @@ from foldmesh.pipeline import mesh
 from foldmesh.plc import edge_incidence
 from foldmesh.geometry.quality import tet_volumes
 
+pytestmark = pytest.mark.slow  # end-to-end: every test here runs the pipeline
+
 
 def _marker(result, name):
     return next(m for m, n in result.surface_names.items() if n == name)

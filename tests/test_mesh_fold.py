@@ -119,6 +119,7 @@ def test_orient_faces_repairs_mixed_orientation(recumbent):
     assert agrees.all() or not agrees.any()
 
 
+@pytest.mark.slow
 def test_recumbent_box_model_volumes_and_surface(recumbent, box_run):
     """The triangulated fold cuts the box into core and host within 1 % of the analytic volumes."""
     model, truth, vertices, faces, _ = recumbent
@@ -160,6 +161,7 @@ def _check_boundary(points, triangles, vertices, faces, diagonal):
     assert distance_to_triangles(points[np.unique(triangles)], vertices, faces).max() <= 1e-6 * diagonal
 
 
+@pytest.mark.slow
 def test_fold_patch_keeps_its_boundary_in_the_plc(recumbent, patch_run):
     _, _, vertices, faces, _ = recumbent
     patch, result, _ = patch_run
@@ -168,6 +170,7 @@ def test_fold_patch_keeps_its_boundary_in_the_plc(recumbent, patch_run):
                     patch.domain.diagonal)
 
 
+@pytest.mark.slow
 def test_fold_patch_keeps_its_boundary_in_surfaces_vtu(recumbent, patch_run):
     _, _, vertices, faces, _ = recumbent
     patch, result, surfaces = patch_run
@@ -177,6 +180,7 @@ def test_fold_patch_keeps_its_boundary_in_surfaces_vtu(recumbent, patch_run):
     assert result.summary["total_volume"] == pytest.approx(patch.domain.volume, rel=1e-9)
 
 
+@pytest.mark.slow
 def test_upright_fold_source_is_unfolded_by_default():
     """The overturned antiform that PCA refuses meshes with the default unfold = "auto", on its input triangles."""
     from foldmesh.datasets.folds import upright_fold

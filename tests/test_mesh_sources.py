@@ -18,6 +18,8 @@ from foldmesh.model import Box, MeshOptions, Model, SurfaceSpec, UnitSpec, load_
 from foldmesh.pipeline import mesh
 from helpers import UTM, distance_to_polylines, distance_to_triangles, l_patch
 
+pytestmark = pytest.mark.slow  # end-to-end: every test here runs the pipeline
+
 DATA = Path(__file__).resolve().parent.parent / "data"
 
 

@@ -24,6 +24,8 @@ from foldmesh.cli import main
 from foldmesh.datasets import Horizon, layered_model, write_model
 from foldmesh.model import Box
 
+pytestmark = pytest.mark.slow  # end-to-end: every test here runs the pipeline
+
 BOX = Box((0.0, 0.0, -1000.0), (2000.0, 1500.0, 0.0))
 DEPTHS = (-780.0, -520.0, -240.0)
 #: Diffusion coefficient per unit, bottom to top.

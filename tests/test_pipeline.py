@@ -8,6 +8,8 @@ from helpers import tet_face_keys
 
 from foldmesh.geometry.quality import tet_volumes
 
+pytestmark = pytest.mark.slow  # end-to-end: every test here runs the pipeline
+
 
 def test_every_tet_has_positive_volume_and_the_box_is_filled(demo):
     model, truth, result = demo

@@ -7,6 +7,9 @@ import re
 from pathlib import Path
 
 import numpy as np
+import pytest
+
+pytestmark = pytest.mark.slow  # end-to-end: every test here runs the pipeline
 
 README = Path(__file__).resolve().parent.parent / "README.md"
 

@@ -32,6 +32,7 @@ def _volumes(result):
     return {m["name"]: m["volume"] for m in result.summary["materials"]}
 
 
+@pytest.mark.slow
 def test_the_recumbent_fold_separates_two_units_with_their_analytic_volumes(recumbent):
     model, truth, result = recumbent
     vols = tet_volumes(result.points, result.tets)
@@ -43,6 +44,7 @@ def test_the_recumbent_fold_separates_two_units_with_their_analytic_volumes(recu
         assert _volumes(result)[name] == pytest.approx(exact, rel=0.01), name
 
 
+@pytest.mark.slow
 def test_the_fold_is_meshed_with_its_area_and_without_triangles_across_its_limbs(recumbent):
     _, truth, result = recumbent
     fold = truth.fold
@@ -68,6 +70,7 @@ def test_the_fold_is_meshed_with_its_area_and_without_triangles_across_its_limbs
     assert np.all(st_[:, 0] > 0)  # beside the sheet, never beyond its ends
 
 
+@pytest.mark.slow
 def test_the_projection_is_found_to_fold_over_and_rerouted_and_the_summary_says_why(recumbent, tmp_path):
     _, _, result = recumbent
     entry = result.summary["surfaces"][0]
@@ -84,6 +87,7 @@ def test_the_projection_is_found_to_fold_over_and_rerouted_and_the_summary_says_
     assert written["surfaces"][0]["routing"]["unfold"] == "isomap"
 
 
+@pytest.mark.slow
 def test_the_recumbent_fold_meshes_identically_at_utm_coordinates(recumbent):
     model, _, result = recumbent
     shifted = mesh(model.shifted(UTM))
@@ -92,12 +96,14 @@ def test_the_recumbent_fold_meshes_identically_at_utm_coordinates(recumbent):
         assert _volumes(shifted)[name] == pytest.approx(volume, rel=1e-9)
 
 
+@pytest.mark.slow
 def test_asking_for_pca_on_a_recumbent_fold_is_refused():
     model, _ = recumbent_fold_model(refine_length=LENGTH, unfold="pca")
     with pytest.raises(UnfoldError, match="surface 'recumbent'.*projection onto the best-fit plane folds over"):
         mesh(model)
 
 
+@pytest.mark.slow
 def test_a_fold_whose_data_end_inside_the_domain_names_the_wall():
     model, _ = recumbent_fold_model(refine_length=LENGTH)
     wide = replace(model, domain=Box((-800.0, 0.0, -1000.0), (2000.0, 1500.0, 0.0)))
@@ -133,6 +139,7 @@ def test_a_tight_isoclinal_fold_meshes_or_fails_with_a_clear_unfold_error():
         folded_sheet(points, name="isoclinal", length=80.0)
 
 
+@pytest.mark.slow
 def test_a_fold_ending_just_short_of_a_wall_is_extended_smoothly_to_it():
     """Data stop 150 before the wall: the sheet is continued (at most three lengths) and the extension reported."""
     from foldmesh.datasets.folds import _clip_profile

@@ -189,6 +189,7 @@ def test_exodus_node_sets_from_well_nodes(demo, tmp_path):
     assert result.well_nodes == {}  # the input is untouched
 
 
+@pytest.mark.slow
 def test_real_well_is_a_node_set_and_fractures_are_side_sets(fractures):
     out, result = fractures
     with netCDF4.Dataset(out / "mesh.exo") as nc:

@@ -35,6 +35,7 @@ def compared(tmp_path_factory):
     return out, json.loads((out / "compare.json").read_text()), truth
 
 
+@pytest.mark.slow
 def test_per_material_volumes_agree_within_half_a_percent(compared):
     _, data, truth = compared
     assert data["plc"]["identical"] and data["volumes_agree"]
@@ -51,6 +52,7 @@ def test_per_material_volumes_agree_within_half_a_percent(compared):
     assert data["max_relative_volume_difference"] < data["tolerance"]["volume_relative"] == 0.005
 
 
+@pytest.mark.slow
 def test_counts_areas_and_run_times(compared):
     _, data, truth = compared
     box_volume = float(np.prod(truth.box.extent))
@@ -69,6 +71,7 @@ def test_counts_areas_and_run_times(compared):
         assert abs(s["relative_difference"]) < 0.005 and s["tetwild_triangles"] > 0
 
 
+@pytest.mark.slow
 def test_boundary_distances_to_the_plc(compared):
     _, data, _ = compared
     envelope = data["tolerance"]["tetwild_envelope"]
@@ -82,6 +85,7 @@ def test_boundary_distances_to_the_plc(compared):
     assert tw["hausdorff_relative"] == pytest.approx(tw["hausdorff"] / data["tolerance"]["scale"])
 
 
+@pytest.mark.slow
 def test_quality_histograms_share_bins_and_count_every_tet(compared):
     _, data, _ = compared
     tg, tw = data["meshers"]["tetgen"], data["meshers"]["tetwild"]
@@ -98,6 +102,7 @@ def test_quality_histograms_share_bins_and_count_every_tet(compared):
         assert m["quality"]["min_dihedral_deg"]["max"] <= np.degrees(np.arccos(1 / 3)) + 1e-9
 
 
+@pytest.mark.slow
 def test_both_meshes_are_written_and_reportable(compared):
     out, data, _ = compared
     for key in ("tetgen", "tetwild"):
@@ -146,6 +151,7 @@ def _browse(page, tmp_path, *args) -> subprocess.CompletedProcess:
                           timeout=120)
 
 
+@pytest.mark.slow
 def test_report_renders_in_headless_chromium(compared, tmp_path):
     from matplotlib.image import imread
 
