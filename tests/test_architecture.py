@@ -9,6 +9,7 @@
 from __future__ import annotations
 
 import ast
+import functools
 from pathlib import Path
 
 import pytest
@@ -59,6 +60,7 @@ def _resolve(module: str, names: list[str], known: dict[str, Path]) -> list[str]
     return targets or ([module] if module in known else [])
 
 
+@functools.lru_cache(maxsize=1)  # parsed once per session, not once per parametrized module (read-only)
 def _graph() -> dict[str, set[str]]:
     known = _modules()
     graph: dict[str, set[str]] = {m: set() for m in known}
