@@ -46,8 +46,14 @@ def test_split_cube_gives_two_compartments_with_exact_volumes(isolate):
     assert np.all(comps[face_tets[internal, 0]] != comps[face_tets[internal, 1]])
 
 
-def test_materials_from_seeds_and_fresh_ids_for_the_rest():
-    out = tetrahedralize(_split_cube(), max_volume=0.05)
+@pytest.fixture(scope="module")
+def coarse():
+    """The split cube meshed once (in a child process) for the material and location tests."""
+    return tetrahedralize(_split_cube(), max_volume=0.05)
+
+
+def test_materials_from_seeds_and_fresh_ids_for_the_rest(coarse):
+    out = coarse
     comps = np.round(out.attributes).astype(int)
     units = [UnitSpec("lower", 7, ((0.5, 0.5, 0.1),))]
     mats, materials, warnings = assign_materials(out.points, out.tets, comps, units,
@@ -59,23 +65,23 @@ def test_materials_from_seeds_and_fresh_ids_for_the_rest():
     assert [m["seeded"] for m in materials] == [True, False]
 
 
-def test_two_units_in_one_compartment_is_an_error():
-    out = tetrahedralize(_split_cube(), max_volume=0.05)
+def test_two_units_in_one_compartment_is_an_error(coarse):
+    out = coarse
     comps = np.round(out.attributes).astype(int)
     units = [UnitSpec("a", 1, ((0.5, 0.5, 0.5),)), UnitSpec("b", 2, ((0.2, 0.2, 0.9),))]
     with pytest.raises(Exception, match="'a' and 'b' have seeds in the same compartment"):
         assign_materials(out.points, out.tets, comps, units, neighbours={})
 
 
-def test_seed_outside_is_an_error():
-    out = tetrahedralize(_split_cube(), max_volume=0.05)
+def test_seed_outside_is_an_error(coarse):
+    out = coarse
     comps = np.round(out.attributes).astype(int)
     with pytest.raises(Exception, match="outside the meshed domain"):
         assign_materials(out.points, out.tets, comps, [UnitSpec("a", 1, ((2.0, 0.5, 0.5),))], neighbours={})
 
 
-def test_locate_points_finds_the_containing_tet():
-    out = tetrahedralize(_split_cube(), max_volume=0.05)
+def test_locate_points_finds_the_containing_tet(coarse):
+    out = coarse
     rng = np.random.default_rng(0)
     queries = rng.random((20, 3))
     found = locate_points(out.points, out.tets, queries)
