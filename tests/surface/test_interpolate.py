@@ -11,7 +11,7 @@ from hypothesis.extra.numpy import arrays
 
 from foldmesh.errors import SurfaceError
 from foldmesh.surface import fit_height, merge_duplicates
-from foldmesh.surface.interpolate import GLOBAL_LIMIT
+from foldmesh.surface.interpolate import GLOBAL_LIMIT, fit_field
 
 
 def _wavy(uv):
@@ -167,3 +167,25 @@ def test_an_unknown_method_lists_the_choices():
     uv = _scattered(20)
     with pytest.raises(SurfaceError, match=r"'kriging'.*\['tps', 'idw'\]"):
         fit_height(uv, np.zeros(20), method="kriging")
+
+
+def test_vector_fields_interpolate_points_and_keep_utm_precision():
+    """``fit_field`` fits (n, 3) values (a mapped sheet's lift): exact at the data; centring keeps UTM digits."""
+    uv = _scattered(300)
+    xyz = np.column_stack([uv[:, 0] * 0.9, uv[:, 1] + 0.2 * uv[:, 0], _wavy(uv)]) + np.asarray(UTM)
+    field = fit_field(uv, xyz, centre_values=True)
+    assert field(uv).shape == (300, 3)
+    assert np.abs(field(uv) - xyz).max() < 1e-6  # micrometres at coordinates of 1e7
+    # Each component is its own spline: a linear map is reproduced exactly, far outside the data too.
+    query = np.random.default_rng(4).random((200, 2)) * 3000 - 1000
+    linear = np.column_stack([uv[:, 0] * 0.9, uv[:, 1] + 0.2 * uv[:, 0], plane_height(uv)]) + np.asarray(UTM)
+    expected = np.column_stack([query[:, 0] * 0.9, query[:, 1] + 0.2 * query[:, 0], plane_height(query)])
+    assert np.abs(fit_field(uv, linear, centre_values=True)(query) - np.asarray(UTM) - expected).max() < 1e-6
+
+
+def test_a_height_field_and_a_one_column_field_agree():
+    uv = _scattered(200)
+    w = _wavy(uv)
+    query = _scattered(100, seed=5)
+    assert fit_height(uv, w)(query) == pytest.approx(fit_field(uv, w)(query), abs=1e-12)
+    assert fit_field(uv, w[:, None])(query)[:, 0] == pytest.approx(fit_height(uv, w)(query), abs=1e-9)

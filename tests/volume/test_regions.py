@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 
 from foldmesh.errors import ModelError
 from foldmesh.model import UnitSpec
-from foldmesh.volume import assign_materials, locate_points
+from foldmesh.volume import assign_materials, bounding_surfaces, find_regions, locate_points
 
 LEVELS = [0.0, 0.3, 0.5, 0.75, 1.0]  # grid planes; z = 0.3 and z = 0.75 separate three compartments
 
@@ -138,3 +138,52 @@ def test_flat_tets_are_skipped():
     flat = np.vstack([tets, [[0, 1, 2, 3]]])  # four corners of the bottom face: zero volume
     found = locate_points(points, flat, np.array([[0.5, 0.5, 0.0], [0.2, 0.3, 0.4]]))
     assert np.all((found >= 0) & (found < len(tets)))
+
+
+def _faces_on_plane(points, tets, z):
+    """Tet faces (k, 3) lying on the plane z = const, with the tets on both sides (k, 2) (-1: none)."""
+    faces = np.concatenate([tets[:, [1, 2, 3]], tets[:, [0, 2, 3]], tets[:, [0, 1, 3]], tets[:, [0, 1, 2]]])
+    owner = np.tile(np.arange(len(tets)), 4)
+    on = np.all(points[faces, 2] == z, axis=1)
+    keys, inverse = np.unique(np.sort(faces[on], axis=1), axis=0, return_inverse=True)
+    face_tets = np.full((len(keys), 2), -1)
+    for k, t in zip(inverse.ravel(), owner[on]):
+        face_tets[k, 0 if face_tets[k, 0] < 0 else 1] = t
+    return keys, face_tets
+
+
+def _volume_mesh(layered):
+    from foldmesh.volume.volume_mesh import VolumeMesh
+
+    points, tets, comps = layered
+    # Markers: 1 the horizon at 0.3, 2 the one at 0.75, 3 the bottom wall; the top wall's faces carry 0 (no facet).
+    planes = [_faces_on_plane(points, tets, z) for z in (0.3, 0.75, 0.0, 1.0)]
+    faces = np.vstack([f for f, _ in planes])
+    face_tets = np.vstack([t for _, t in planes])
+    markers = np.concatenate([np.full(len(f), m) for (f, _), m in zip(planes, (1, 2, 3, 0))])
+    return VolumeMesh(points, tets, comps.astype(float) + 10.0, faces, markers, face_tets)
+
+
+def test_bounding_surfaces_names_the_marked_faces_around_each_compartment(layered):
+    points, tets, comps = layered
+    mesh = _volume_mesh(layered)
+    marked = mesh.face_markers > 0
+    names = {1: "H1", 2: "H2", 3: "domain_zmin"}
+    found = bounding_surfaces(comps, mesh.face_markers[marked], mesh.face_tets[marked], names)
+    assert found == {0: ["H1", "domain_zmin"], 1: ["H1", "H2"], 2: ["H2"]}
+    # Both sides of an interface see it; an unnamed marker is named by its number.
+    assert bounding_surfaces(comps, mesh.face_markers[marked], mesh.face_tets[marked], {}) == {
+        0: ["1", "3"], 1: ["1", "2"], 2: ["2"]}
+
+
+def test_find_regions_assigns_materials_and_keeps_only_marked_faces(layered):
+    mesh = _volume_mesh(layered)
+    units = [UnitSpec("lower", 3, ((0.5, 0.5, 0.1),)), UnitSpec("upper", 5, ((0.5, 0.5, 0.9),))]
+    regions = find_regions(mesh, units, {1: "H1", 2: "H2", 3: "domain_zmin"})
+    assert np.array_equal(regions.compartments, layered[2] + 10)
+    assert np.all(regions.facet_markers > 0) and len(regions.faces) == np.count_nonzero(mesh.face_markers)
+    assert np.array_equal(regions.face_tets, mesh.face_tets[mesh.face_markers > 0])
+    assert _volumes(mesh.points, mesh.tets, regions.material_ids) == pytest.approx({3: 0.3, 5: 0.25, 6: 0.45})
+    assert regions.materials[-1]["name"] == "unit_6 (bounded by H1, H2)"
+    assert regions.warnings == ["compartment 11 is reached by no unit seed; it gets material 6: "
+                                "unit_6 (bounded by H1, H2)"]
