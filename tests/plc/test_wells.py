@@ -40,6 +40,18 @@ def test_crossings_of_a_square_against_hand_computed_points(well, expected):
         assert found == pytest.approx(np.array(expected, float), abs=1e-12)
 
 
+@pytest.mark.xfail(strict=True, reason="a crossing at a trajectory vertex is found in both segments that meet there "
+                                       "(t = 1 and t = 0) and reported twice; see the test report")
+def test_a_crossing_at_a_survey_station_is_found_once():
+    vertices, faces = SQUARE
+    well = np.array([[2.0, 2.0, 3.0], [2.0, 2.0, 0.0], [2.0, 2.0, -3.0]])  # the middle station lies on the square
+    found = segment_triangle_crossings(well, vertices, faces, tol=TOL)
+    assert len(found) == 1 and found[0, 2:] == pytest.approx([2.0, 2.0, 0.0])
+    _, crossings = well_nodes(well, [SQUARE], lambda k, p: np.ones(len(p), bool), lower=[-1.0, -1.0, -5.0],
+                              upper=[11.0, 11.0, 5.0], length=1.0, tol=TOL)
+    assert len(crossings[0]) == 1  # what summary.json reports as the well's crossings with this surface
+
+
 def test_a_crossing_through_a_vertex_shared_by_six_triangles_is_found_once():
     vertices, faces = _plane(-400.0)
     node = vertices[np.argmin(np.linalg.norm(vertices[:, :2] - [900.0, 650.0], axis=1))]
