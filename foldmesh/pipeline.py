@@ -26,7 +26,7 @@ from foldmesh.model import Model
 from foldmesh.report.summary import build_summary
 from foldmesh.tol import Tolerance
 
-__all__ = ["mesh", "MeshResult", "STAGES"]
+__all__ = ["mesh", "compare", "MeshResult", "STAGES"]
 
 log = logging.getLogger(__name__)
 

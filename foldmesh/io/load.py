@@ -34,32 +34,35 @@ def load_surface(spec: SurfaceSpec, *, origin, tol: Tolerance) -> PointCloud | T
     Raises
     ------
     InputError
-        NaN or infinite coordinates, fewer than 3 points.
+        A source file with NaN or infinite coordinates, or fewer than 3 points.
     ModelError
-        ``boundary = "mesh"`` for a cloud.
+        ``boundary = "mesh"`` for a source file that holds only points.
     """
-    data = spec.data if spec.data is not None else read(spec.source, name=spec.name)
+    # In-memory data were checked when the SurfaceSpec was made; a file is checked here, once read.
+    data = spec.data if spec.data is not None else _checked(read(spec.source, name=spec.name), spec)
     if isinstance(data, TriSurface) and (spec.as_points or spec.boundary not in ("auto", "mesh")):
         data = PointCloud(data.vertices, spec.name)
     elif isinstance(data, TriSurface):
         data = TriSurface(data.vertices, data.faces, spec.name)
-    if not isinstance(data, (PointCloud, TriSurface)):
-        raise InputError(f"surface {spec.name!r}: data must be a PointCloud or TriSurface, got {type(data).__name__}")
-    if spec.boundary == "mesh" and isinstance(data, PointCloud):
-        raise ModelError(f"surface {spec.name!r}: boundary = \"mesh\" needs a triangulated source (its edges used by "
-                         "one triangle are the boundary), but "
-                         + ("as_points = true" if spec.as_points else "the source holds only points")
-                         + '; use boundary = "alpha" or "convex" for a cloud')
-    pts = data_points(data)
-    bad = ~np.all(np.isfinite(pts), axis=1)
-    if np.any(bad):
-        raise InputError(f"surface {spec.name!r}: {int(bad.sum())} point(s) with NaN or infinite coordinates "
-                         f"(first: row {int(np.flatnonzero(bad)[0]) + 1}); remove or fill those rows")
-    if len(pts) < 3:
-        raise InputError(f"surface {spec.name!r}: {len(pts)} point(s) given, at least 3 are needed")
     if isinstance(data, TriSurface):
         return TriSurface(tol.quantize(data.vertices - origin, grid=tol.merge), data.faces, data.name)
     return PointCloud(tol.quantize(data.points - origin, grid=tol.data_grid), data.name)
+
+
+def _checked(data: PointCloud | TriSurface, spec: SurfaceSpec) -> PointCloud | TriSurface:
+    """The data read from ``spec.source``, refused when they cannot make a surface."""
+    if spec.boundary == "mesh" and isinstance(data, PointCloud):
+        raise ModelError(f"surface {spec.name!r}: boundary = \"mesh\" needs a triangulated source (its edges used by "
+                         f"one triangle are the boundary), but {spec.source} holds only points; use boundary = "
+                         '"alpha" or "convex" for a cloud')
+    pts = data_points(data)
+    bad = ~np.all(np.isfinite(pts), axis=1)
+    if np.any(bad):
+        raise InputError(f"surface {spec.name!r}: {int(bad.sum())} point(s) with NaN or infinite coordinates in "
+                         f"{spec.source} (first: row {int(np.flatnonzero(bad)[0]) + 1}); remove or fill those rows")
+    if len(pts) < 3:
+        raise InputError(f"surface {spec.name!r}: {spec.source} holds {len(pts)} point(s), at least 3 are needed")
+    return data
 
 
 def load_well(spec: WellSpec, *, origin, tol: Tolerance) -> Polyline:
@@ -68,11 +71,9 @@ def load_well(spec: WellSpec, *, origin, tol: Tolerance) -> Polyline:
     Raises
     ------
     InputError
-        Fewer than 2 rows, or rows that are not finite.
+        A source file with fewer than 2 rows, or rows that are not finite.
     """
     data = spec.data if spec.data is not None else read_polyline(spec.source, name=spec.name)
-    if not isinstance(data, Polyline):
-        data = Polyline(np.asarray(data, dtype=float), name=spec.name)
     if len(data.points) < 2 or not np.all(np.isfinite(data.points)):
-        raise InputError(f"well {spec.name!r}: a trajectory needs at least 2 finite x, y, z rows")
+        raise InputError(f"well {spec.name!r}: {spec.source} needs at least 2 finite x, y, z rows")
     return Polyline(tol.quantize(data.points - origin, grid=tol.data_grid), name=spec.name)

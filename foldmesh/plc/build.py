@@ -20,7 +20,7 @@ from foldmesh.plc.wells import WellChains, well_chains
 from foldmesh.surface import MeshSheet, kept_side
 from foldmesh.tol import Tolerance
 
-__all__ = ["Network", "build_network", "grown_corners", "check_horizon_crossings"]
+__all__ = ["Network", "build_network", "check_horizon_crossings"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -47,13 +47,6 @@ class Network:
     tips: dict = field(default_factory=dict)
     wells: WellChains = field(default_factory=WellChains)
     meshes: list = field(default_factory=list)
-
-
-def grown_corners(box: Box, margin: float) -> np.ndarray:
-    """The eight corners, shape (8, 3), of the box grown by ``margin`` on every side."""
-    lo, hi = np.subtract(box.lower, margin), np.add(box.upper, margin)
-    bits = np.array([[(i >> k) & 1 for k in range(3)] for i in range(8)], dtype=bool)
-    return np.where(bits, hi, lo)
 
 
 def build_network(sheets, sides: dict, box: Box, *, wells=(), well_lengths=(), origin, tol: Tolerance) -> Network:
@@ -84,7 +77,7 @@ def build_network(sheets, sides: dict, box: Box, *, wells=(), well_lengths=(), o
     margin = max(s.length for s in sheets)
     clip_lower = np.subtract(box.lower, tol.line_reach * margin)
     clip_upper = np.add(box.upper, tol.line_reach * margin)
-    corners = grown_corners(box, tol.working_reach * margin)
+    corners = box.grown(tol.working_reach * margin).corners
     meshes = [s.working_mesh(corners, 0.5 * s.length) for s in sheets]
     bounds = np.array([[v.min(axis=0), v.max(axis=0)] for v, _ in meshes])
     lines = intersection_lines(meshes, bounds, clip_lower=clip_lower, clip_upper=clip_upper,

@@ -13,7 +13,7 @@ import numpy as np
 from foldmesh import boundary
 from foldmesh.model import Box
 from foldmesh.plc.assemble import unique_rows
-from foldmesh.plc.build import Network, grown_corners
+from foldmesh.plc.build import Network
 from foldmesh.surface import kept_side, triangulate
 from foldmesh.tol import Tolerance
 
@@ -38,7 +38,7 @@ def conform_surfaces(sheets, network: Network, sides: dict, box: Box, *, min_ang
         Triangle's minimum angle, degrees.
     tol : Tolerance
     """
-    corners = grown_corners(box, tol.outline_reach * max(s.length for s in sheets))
+    corners = box.grown(tol.outline_reach * max(s.length for s in sheets)).corners
     pieces = []
     for k, sheet in enumerate(sheets):
         vertices, triangles = conform_sheet(sheet, k, network.lines, corners, min_angle=min_angle, tol=tol,

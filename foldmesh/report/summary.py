@@ -12,11 +12,9 @@ import numpy as np
 from foldmesh.boundary import points_in_loop
 from foldmesh.model import Model
 from foldmesh.plc.checks import triangle_areas
+from foldmesh.tol import EXTENDED_AREA
 
-__all__ = ["build_summary", "fit_report", "model_dict", "EXTENDED_SHARE"]
-
-#: A surface counts as extended when more than this share of its meshed area lies outside its data.
-EXTENDED_SHARE = 1e-3
+__all__ = ["build_summary", "fit_report", "model_dict"]
 
 
 def build_summary(model: Model, fitted, sheets, sides: dict, network, assembled, tetra, regions, volumes, quality,
@@ -102,7 +100,7 @@ def fit_report(fit, points, faces) -> dict:
         "planarity_ratio": fit.planarity, "point_spacing": fit.spacing,
         "boundary": fit.boundary, "unfold": sheet.unfold, "interpolation": sheet.height.method,
         "routing": fit.routing,
-        "extension": {"extended": bool(extension_area > EXTENDED_SHARE * total), "area": extension_area,
+        "extension": {"extended": bool(extension_area > EXTENDED_AREA * total), "area": extension_area,
                       "fraction": extension_area / total, "max_distance_to_data": reach},
     }
     if fit.loops:

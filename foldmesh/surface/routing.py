@@ -239,7 +239,7 @@ def unfold_cloud(points: np.ndarray, *, name: str = "surface", boundary_method: 
     points = np.asarray(points, dtype=float)
     tol = tol or Tolerance.from_points(points)
     first = neighbourhood(points)
-    merged, dup = _merge_3d(points, max(0.05 * first.sampling, tol.merge_distance))
+    merged, dup = _merge_3d(points, max(tol.duplicate_radius * first.sampling, tol.merge_distance))
     if dup["merged"]:
         log.info("surface %r: merged %d duplicate or near-duplicate point(s)", name, dup["merged"])
     hood = neighbourhood(merged, k=boundary.GAP_NEIGHBOURS)
@@ -347,7 +347,7 @@ def _reaching_sheet(name, marker, role, length, pts, uv, region, lift, box, orig
         vertices, triangles = probe.working_mesh(None, 0.5 * length)
         rim = _boundary_vertices(triangles)
         # The sheet must leave the box with room for the lines to reach a little past the walls.
-        inside = box.contains(vertices[rim], tol=0.25 * length)
+        inside = box.contains(vertices[rim], tol=tol.wall_clearance * length)
         if not inside.any():
             outline = _outline(region, probe, reach + OUTLINE_MARGIN * length, length)
             sheet = MappedSheet(name, marker, role, length, pts, uv, region, lift, reach, outline,
