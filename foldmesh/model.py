@@ -28,6 +28,7 @@ from foldmesh.errors import InputError, ModelError
 
 __all__ = [
     "Box",
+    "check_surface_data",
     "MeshOptions",
     "SurfaceSpec",
     "WellSpec",
@@ -303,7 +304,7 @@ class SurfaceSpec:
             raise ModelError(f"{label} has no source: give `source` (a data file) or `data` (a PointCloud or "
                              "TriSurface)")
         if self.data is not None:
-            _check_data(label, self.data)
+            check_surface_data(label, self.data)
         smoothing = _number(label, "smoothing", self.smoothing)
         if not (np.isfinite(smoothing) and smoothing >= 0):
             raise _fail(label, "smoothing", self.smoothing, "must be a finite number >= 0 (0 interpolates exactly)")
@@ -321,8 +322,14 @@ class SurfaceSpec:
                              + '; use boundary = "alpha" or "convex" for a cloud')
 
 
-def _check_data(label: str, data) -> None:
-    """In-memory surface data: a PointCloud or TriSurface of at least 3 finite points (files: see foldmesh.io)."""
+def check_surface_data(label: str, data) -> None:
+    """Surface data (in memory, or as read from a file): a PointCloud or TriSurface of at least 3 finite points.
+
+    Raises
+    ------
+    ModelError
+        Naming ``label`` (the surface, and the file it came from) and the fix.
+    """
     if not isinstance(data, (PointCloud, TriSurface)):
         raise ModelError(f"{label} data must be a PointCloud or a TriSurface, got {type(data).__name__}")
     points = data.points if isinstance(data, PointCloud) else data.vertices

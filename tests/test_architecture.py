@@ -126,6 +126,8 @@ def test_no_private_names_imported_across_modules():
             if target.startswith("foldmesh") and target != module:
                 bad += [f"{module}:{line} imports {n} from {target}" for n in names if n.startswith("_")
                         and not n.startswith("__")]
+                bad += [f"{module}:{line} imports the private module {target}" for part in target.split(".")
+                        if part.startswith("_") and not part.startswith("__")]
     assert not bad, "\n".join(bad)
 
 

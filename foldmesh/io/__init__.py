@@ -22,7 +22,7 @@ import logging
 
 from foldmesh.datatypes import PointCloud, Polyline, TriSurface
 from foldmesh.io import gocad, obj, ply, vtk, xyz  # noqa: F401  (each registers its extensions)
-from foldmesh.io._registry import polyline_reader, surface_extensions, surface_reader
+from foldmesh.io.registry import polyline_reader, surface_extensions, surface_reader
 
 __all__ = ["read", "read_points", "read_polyline", "SUPPORTED_EXTENSIONS"]
 

@@ -52,7 +52,7 @@ def write_triangles(path, vertices: np.ndarray, triangles: np.ndarray) -> Path:
         raise InputError(f"{path}: cannot write a surface as {ext or '(no extension)'!r}; "
                          f"use one of {', '.join(SURFACE_FORMATS)}")
     if ext == ".obj":
-        from foldmesh.io._text import format_rows
+        from foldmesh.io.text import format_rows
 
         text = format_rows("v %.17g %.17g %.17g\n", vertices) + format_rows("f %d %d %d\n", np.asarray(triangles) + 1)
         path.write_text("# foldmesh surface\n" + text, encoding="utf-8")

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from foldmesh.io._text import format_rows as _block
+from foldmesh.io.text import format_rows as _block
 
 __all__ = ["write_gmsh", "GMSH_TET", "GMSH_TRIANGLE"]
 

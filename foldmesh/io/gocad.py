@@ -43,7 +43,7 @@ import numpy as np
 
 from foldmesh.datatypes import Polyline, TriSurface
 from foldmesh.errors import InputError
-from foldmesh.io._registry import (
+from foldmesh.io.registry import (
     MIN_POLYLINE_POINTS,
     as_surface,
     check_count,

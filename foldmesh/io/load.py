@@ -12,7 +12,7 @@ import numpy as np
 from foldmesh.datatypes import PointCloud, Polyline, TriSurface
 from foldmesh.errors import InputError, ModelError
 from foldmesh.io import read, read_polyline
-from foldmesh.model import SurfaceSpec, WellSpec
+from foldmesh.model import SurfaceSpec, WellSpec, check_surface_data
 from foldmesh.tol import Tolerance
 
 __all__ = ["load_surface", "load_well", "data_points"]
@@ -33,10 +33,9 @@ def load_surface(spec: SurfaceSpec, *, origin, tol: Tolerance) -> PointCloud | T
 
     Raises
     ------
-    InputError
-        A source file with NaN or infinite coordinates, or fewer than 3 points.
     ModelError
-        ``boundary = "mesh"`` for a source file that holds only points.
+        A source file with NaN or infinite coordinates, or fewer than 3
+        points; ``boundary = "mesh"`` for a source file that holds only points.
     """
     # In-memory data were checked when the SurfaceSpec was made; a file is checked here, once read.
     data = spec.data if spec.data is not None else _checked(read(spec.source, name=spec.name), spec)
@@ -55,13 +54,7 @@ def _checked(data: PointCloud | TriSurface, spec: SurfaceSpec) -> PointCloud | T
         raise ModelError(f"surface {spec.name!r}: boundary = \"mesh\" needs a triangulated source (its edges used by "
                          f"one triangle are the boundary), but {spec.source} holds only points; use boundary = "
                          '"alpha" or "convex" for a cloud')
-    pts = data_points(data)
-    bad = ~np.all(np.isfinite(pts), axis=1)
-    if np.any(bad):
-        raise InputError(f"surface {spec.name!r}: {int(bad.sum())} point(s) with NaN or infinite coordinates in "
-                         f"{spec.source} (first: row {int(np.flatnonzero(bad)[0]) + 1}); remove or fill those rows")
-    if len(pts) < 3:
-        raise InputError(f"surface {spec.name!r}: {spec.source} holds {len(pts)} point(s), at least 3 are needed")
+    check_surface_data(f"surface {spec.name!r} (file {spec.source})", data)
     return data
 
 

@@ -16,7 +16,7 @@ import numpy as np
 
 from foldmesh.datatypes import PointCloud, TriSurface
 from foldmesh.errors import InputError
-from foldmesh.io._registry import as_surface, check_file, default_name, register_format
+from foldmesh.io.registry import as_surface, check_file, default_name, register_format
 
 __all__ = ["read"]
 

@@ -21,7 +21,7 @@ import numpy as np
 
 from foldmesh.datatypes import PointCloud, Polyline, TriSurface
 from foldmesh.errors import InputError
-from foldmesh.io._registry import (
+from foldmesh.io.registry import (
     MIN_POLYLINE_POINTS,
     as_surface,
     check_count,

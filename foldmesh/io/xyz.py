@@ -26,7 +26,7 @@ import numpy as np
 
 from foldmesh.datatypes import PointCloud, Polyline
 from foldmesh.errors import InputError
-from foldmesh.io._registry import (
+from foldmesh.io.registry import (
     MIN_POLYLINE_POINTS,
     MIN_SURFACE_POINTS,
     check_count,

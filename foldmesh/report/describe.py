@@ -18,7 +18,7 @@ from foldmesh import io
 from foldmesh.boundary import mesh_loops
 from foldmesh.datatypes import PointCloud, TriSurface
 from foldmesh.errors import SurfaceError
-from foldmesh.io._registry import polyline_extensions, surface_extensions
+from foldmesh.io.registry import polyline_extensions, surface_extensions
 from foldmesh.surface.triangulated import count_pieces
 from foldmesh.unfold import planarity
 
