@@ -98,7 +98,7 @@ def test_summary_keys_quality_and_json(single_horizon):
         assert stats["min"] <= stats["mean"] <= stats["max"] and stats["min"] <= stats["p99"] <= stats["max"]
     assert summary["quality"]["volume"]["min"] > 0
     assert all(v >= 0 for v in summary["timings_s"].values())
-    assert json.loads(json.dumps(summary, allow_nan=False)) == json.loads(json.dumps(summary))
+    json.dumps(summary, allow_nan=False)  # plain JSON: a NaN or a numpy integer would raise
 
 
 @pytest.mark.slow

@@ -9,6 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
+from foldmesh.boundary import points_in_loop
 from foldmesh.surface import BOX_FACE_NAMES, Sheet, box_face_sheets, fit_height
 from foldmesh.unfold import pca_frame
 
@@ -106,8 +107,6 @@ def test_outline_of_a_curved_sheet_contains_the_projected_corners():
     sheet, _ = _curved_sheet()
     outline = sheet.outline(_corners(), 100.0)
     corners_uv = sheet.to_uv(_corners())
-    from foldmesh.boundary import points_in_loop
-
     shrunk = corners_uv.mean(axis=0) + 0.999 * (corners_uv - corners_uv.mean(axis=0))
     assert points_in_loop(shrunk, outline).all()
     assert _loop_area(outline) > 0

@@ -110,10 +110,13 @@ def test_projection_folds_is_zero_for_a_flat_grid_and_half_for_a_grid_folded_in_
 
 
 def test_projection_folds_ignores_degenerate_triangles_within_tol():
-    uv = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [2.0, 0.0], [3.0, 0.0]])
-    triangles = np.array([[0, 1, 2], [1, 3, 4]])  # the second is flat
-    assert projection_folds(uv, triangles) == 0.0
-    assert projection_folds(uv, triangles[::-1][:, [0, 2, 1]]) == 0.0
+    uv = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [2.0, 0.0], [3.0, 0.0], [2.5, -1e-9]])
+    flat = np.array([[0, 1, 2], [1, 3, 4]])  # the second has zero area: neither orientation
+    assert projection_folds(uv, flat) == 0.0
+    assert projection_folds(uv, flat[:, [0, 2, 1]]) == 0.0
+    sliver = np.array([[0, 1, 2], [3, 4, 5]])  # the second turns the other way by a signed area of 5e-10
+    assert projection_folds(uv, sliver) == 0.5
+    assert projection_folds(uv, sliver, tol=1e-9) == 0.0
 
 
 @pytest.mark.parametrize("fold, expected", [(recumbent_fold(), 0.5), (upright_fold(), (0.45, 0.5))])
