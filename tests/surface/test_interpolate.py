@@ -82,6 +82,13 @@ def test_idw_is_exact_at_the_data():
     assert np.abs(fit_height(uv, w, method="idw")(uv) - w).max() < 1e-12
 
 
+def test_idw_weights_by_inverse_squared_distance():
+    """At (0.25, 0) the data at distances 1/4, 3/4 and sqrt(17)/4 weigh 16, 16/9 and 16/17: the value is 17/179."""
+    uv = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]) * 400.0  # scaled: the weights only depend on ratios
+    field = fit_height(uv, np.array([0.0, 1.0, 0.0]), method="idw")
+    assert field(np.array([[100.0, 0.0]]))[0] == pytest.approx(17 / 179, rel=1e-12)
+
+
 @settings(max_examples=30, deadline=None)
 @given(arrays(np.float64, 40, elements=st.floats(-1e3, 1e3)), st.integers(0, 2**16))
 def test_idw_stays_within_the_data_range(w, seed):
