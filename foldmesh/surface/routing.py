@@ -16,6 +16,7 @@ in ``summary.json`` under ``routing``.
 from __future__ import annotations
 
 import logging
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.sparse import coo_matrix
@@ -34,7 +35,7 @@ from foldmesh.surface.sheet import BOX_FACE_NAMES
 from foldmesh.surface.triangulate import grid_mesh
 from foldmesh.tol import Tolerance
 
-__all__ = ["choose", "fit_folded", "unfold_cloud", "folded_sheet", "planar_loop", "PLANARITY_LIMIT", "EXTENSIONS"]
+__all__ = ["choose", "fit_folded", "unfold_cloud", "CloudUnfolding", "folded_sheet", "planar_loop", "PLANARITY_LIMIT", "EXTENSIONS"]
 
 log = logging.getLogger(__name__)
 
@@ -76,6 +77,8 @@ def choose(points: np.ndarray, *, unfold_method: str = "auto", boundary_method: 
     UnfoldError
         ``unfold = "pca"`` was asked for but the projection folds over.
     """
+    _check_choice("unfold", unfold_method, ("auto", "pca", "isomap"), name)
+    _check_choice("boundary", boundary_method, ("auto", "convex", "alpha", "angular_gap"), name)
     ratio = unfold.planarity(points)
     decision = {"unfold": None, "boundary": None, "planarity_ratio": float(ratio), "projection": None,
                 "requested": {"unfold": unfold_method, "boundary": boundary_method}}
@@ -105,6 +108,11 @@ def choose(points: np.ndarray, *, unfold_method: str = "auto", boundary_method: 
     log.info("surface %r: %s + %s boundary (%s)", name, "PCA plane" if decision["unfold"] == "pca" else "Isomap",
              decision["boundary"], decision["reason"])
     return decision
+
+
+def _check_choice(key: str, value: str, choices: tuple[str, ...], name: str) -> None:
+    if value not in choices:
+        raise SurfaceError(f"surface {name!r}: {key} = {value!r} is not one of {list(choices)}")
 
 
 def _describe(measures: dict) -> str:
@@ -204,8 +212,43 @@ def _outline(region: np.ndarray, sheet_like, reach: float, length: float) -> np.
     return points if boundary.loop_area(points) > 0 else points[::-1]
 
 
+@dataclass(frozen=True, eq=False)
+class CloudUnfolding:
+    """A surface cloud unfolded to a one-to-one map, bounded and lifted (:func:`unfold_cloud`).
+
+    Attributes
+    ----------
+    points : (m, 3) float
+        The mapped, merged data.
+    uv : (m, 2) float
+        Their map coordinates.
+    region : (k, 2) float
+        The data region in the map, a CCW loop.
+    lift : SurfaceMap
+        x, y, z as functions of the map.
+    boundary : str
+        The boundary method used.
+    duplicates_merged : int
+    duplicate_spread : float
+    spacing : float
+        Point spacing.
+    numbers : dict
+        Measures and timings of the unfolding, as reported in summary.json.
+    """
+
+    points: np.ndarray
+    uv: np.ndarray
+    region: np.ndarray
+    lift: object
+    boundary: str
+    duplicates_merged: int
+    duplicate_spread: float
+    spacing: float
+    numbers: dict
+
+
 def unfold_cloud(points: np.ndarray, *, name: str = "surface", boundary_method: str = "angular_gap",
-                 interpolation: str = "tps", smoothing: float = 0.0, tol: Tolerance | None = None) -> dict:
+                 interpolation: str = "tps", smoothing: float = 0.0, tol: Tolerance | None = None) -> CloudUnfolding:
     """Unfold one surface cloud: merge duplicates, Isomap, check it is one-to-one, bound it, fit the lift.
 
     Parameters
@@ -224,11 +267,7 @@ def unfold_cloud(points: np.ndarray, *, name: str = "surface", boundary_method: 
 
     Returns
     -------
-    dict
-        ``points`` (m, 3) and ``uv`` (m, 2) of the mapped, merged data,
-        ``region`` (k, 2) CCW loop, ``lift`` (SurfaceMap), ``boundary`` (the
-        method used), ``duplicates``, ``spacing`` and ``numbers`` (measures
-        and timings of the unfolding, for the report).
+    CloudUnfolding
 
     Raises
     ------
@@ -260,8 +299,8 @@ def unfold_cloud(points: np.ndarray, *, name: str = "surface", boundary_method: 
     sub_hood = hood if keep.all() else neighbourhood(pts, k=boundary.GAP_NEIGHBOURS)
     region, method = _region(boundary_method, pts, uv, sub_hood, name, tol)
     lift = fit_map(uv, pts, method=interpolation, smoothing=smoothing, name=name)
-    return {"points": pts, "uv": uv, "region": region, "lift": lift, "boundary": method, "duplicates": dup,
-            "spacing": float(result.spacing), "numbers": numbers}
+    return CloudUnfolding(pts, uv, region, lift, method, dup["merged"], dup["max_spread"], float(result.spacing),
+                          numbers)
 
 
 def folded_sheet(points: np.ndarray, *, name: str = "surface", length: float, boundary_method: str = "angular_gap",
@@ -273,10 +312,10 @@ def folded_sheet(points: np.ndarray, *, name: str = "surface", length: float, bo
     lies :data:`OUTLINE_MARGIN` lengths beyond it.  See :func:`unfold_cloud`.
     """
     fit = unfold_cloud(points, name=name, boundary_method=boundary_method, smoothing=smoothing, tol=tol)
-    probe = MappedSheet(name, marker, role, length, fit["points"], fit["uv"], fit["region"], fit["lift"],
-                                0.0, fit["region"])
-    outline = _outline(fit["region"], probe, OUTLINE_MARGIN * length, length)
-    return MappedSheet(name, marker, role, length, fit["points"], fit["uv"], fit["region"], fit["lift"],
+    probe = MappedSheet(name, marker, role, length, fit.points, fit.uv, fit.region, fit.lift,
+                                0.0, fit.region)
+    outline = _outline(fit.region, probe, OUTLINE_MARGIN * length, length)
+    return MappedSheet(name, marker, role, length, fit.points, fit.uv, fit.region, fit.lift,
                                0.0, outline)
 
 
@@ -321,10 +360,10 @@ def fit_folded(spec, points: np.ndarray, *, marker: int, length: float, box, ori
                            "finite surface that is a height field")
     fit = unfold_cloud(points, name=name, boundary_method=decision["boundary"], interpolation=spec.interpolation,
                        smoothing=spec.smoothing, tol=tol)
-    decision["isomap"] = fit["numbers"]
-    decision["boundary"] = fit["boundary"]
-    sheet, reach = _reaching_sheet(name, marker, spec.role, length, fit["points"], fit["uv"], fit["region"],
-                                   fit["lift"], box, origin, tol)
+    decision["isomap"] = fit.numbers
+    decision["boundary"] = fit.boundary
+    sheet, reach = _reaching_sheet(name, marker, spec.role, length, fit.points, fit.uv, fit.region,
+                                   fit.lift, box, origin, tol)
     decision["extension"] = reach
     vertices, triangles = sheet.working_mesh(None, 0.5 * length)
     crossing = self_intersections(vertices, triangles, tol=tol.intersect_distance)
@@ -335,8 +374,8 @@ def fit_folded(spec, points: np.ndarray, *, marker: int, length: float, box, ori
                           "the point spacing or the data are too noisy there: sample it more densely, smooth it "
                           "(smoothing = ...), or split it at the hinge")
     decision["isomap"]["working_mesh_self_intersections"] = 0
-    return FittedSurface(sheet, fit["region"], decision["planarity_ratio"], len(points), fit["spacing"],
-                         fit["boundary"], fit["duplicates"]["merged"], fit["duplicates"]["max_spread"], decision)
+    return FittedSurface(sheet, fit.region, decision["planarity_ratio"], len(points), fit.spacing,
+                         fit.boundary, fit.duplicates_merged, fit.duplicate_spread, decision)
 
 
 def _reaching_sheet(name, marker, role, length, pts, uv, region, lift, box, origin, tol):

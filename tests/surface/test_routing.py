@@ -77,8 +77,6 @@ def test_a_tiny_cloud_is_planar_by_fiat():
     assert decision["unfold"] == "pca" and decision["projection"] is None and "too few" in decision["reason"]
 
 
-@pytest.mark.xfail(strict=True, reason="choose() does not check its modes: a wrong value is taken for 'auto' (unfold) "
-                                       "or passed on as is (boundary); see the test report")
 @pytest.mark.parametrize("options, choices", [
     ({"unfold_method": "lle"}, r"\['auto', 'pca', 'isomap'\]"),
     ({"boundary_method": "concave"}, r"\['auto', 'convex', 'alpha', 'angular_gap'\]"),
