@@ -6,12 +6,16 @@ import json
 
 import numpy as np
 import pytest
-from helpers import tet_signed_volumes
+from helpers import grid_points, tet_signed_volumes
 
 import foldmesh
+from foldmesh.boundary import loop_area
 from foldmesh.datatypes import PointCloud
 from foldmesh.model import Box, MeshOptions, Model, SurfaceSpec, UnitSpec
-from foldmesh.report.summary import model_dict
+from foldmesh.report.summary import fit_report, model_dict
+from foldmesh.surface import Sheet, fit_height, grid_mesh
+from foldmesh.surface.fitted import FittedSurface
+from foldmesh.unfold import pca_frame
 
 QUALITY_STATS = {"min", "mean", "p99", "max"}
 
@@ -131,3 +135,41 @@ def test_model_dict_is_the_model_as_run_and_plain_json():
     assert d["surfaces"][0]["source"] is None  # built in Python, not read from a file
     assert d["units"] == [{"name": "below", "material_id": 0, "seeds": [[100.0, 75.0, -90.0]]},
                           {"name": "above", "material_id": 1, "seeds": []}]
+
+
+def _flat_fit(**extra):
+    """A horizontal sheet z = -500 fitted to a 50 m grid of data over [0, 500]^2, as a FittedSurface."""
+    xy = grid_points(11, 11, spacing=50.0)
+    data = np.column_stack([xy, np.full(len(xy), -500.0)])
+    frame, _ = pca_frame(data)
+    local = frame.to_local(data)
+    sheet = Sheet("H", 1, "horizon", frame, fit_height(local[:, :2], local[:, 2]), 100.0)
+    square = np.array([[0.0, 0.0, -500.0], [500.0, 0.0, -500.0], [500.0, 500.0, -500.0], [0.0, 500.0, -500.0]])
+    loop = sheet.to_uv(square)
+    loop = loop if loop_area(loop) > 0 else loop[::-1]
+    return FittedSurface(sheet, loop, 0.0, len(data), 50.0, "alpha", routing={"unfold": "pca"}, **extra)
+
+
+def _faces_over(lower, upper, spacing=100.0):
+    uv, faces = grid_mesh(np.asarray(lower, float), np.asarray(upper, float), spacing)
+    return np.column_stack([uv, np.full(len(uv), -500.0)]), faces
+
+
+def test_fit_report_measures_the_extension_beyond_the_data():
+    points, faces = _faces_over([0.0, 0.0], [1000.0, 1000.0])  # four times the data's square
+    report = fit_report(_flat_fit(duplicates_merged=3), points, faces)
+    extension = report["extension"]
+    assert extension["extended"] and extension["area"] == pytest.approx(7.5e5, rel=1e-9)
+    assert extension["fraction"] == pytest.approx(0.75, rel=1e-9)
+    assert extension["max_distance_to_data"] == pytest.approx(np.hypot(500.0, 500.0), rel=1e-9)  # (1000, 1000)
+    assert report["points"] == 121 and report["duplicates_merged"] == 3 and report["point_spacing"] == 50.0
+    assert report["unfold"] == "pca" and report["interpolation"] == "tps" and report["boundary"] == "alpha"
+    assert report["routing"] == {"unfold": "pca"} and "loops" not in report
+
+
+def test_fit_report_of_a_surface_inside_its_data_is_not_extended():
+    points, faces = _faces_over([100.0, 100.0], [400.0, 400.0])
+    report = fit_report(_flat_fit(loops=(40,)), points, faces)
+    assert report["extension"] == {"extended": False, "area": 0.0, "fraction": 0.0,
+                                   "max_distance_to_data": pytest.approx(0.0, abs=1e-9)}
+    assert report["loops"] == [40]
