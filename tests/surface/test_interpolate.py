@@ -63,7 +63,8 @@ def test_smoothing_trades_exactness_for_a_flatter_fit():
     assert np.abs(exact(uv) - w).max() < 1e-9
     residual = np.abs(smooth(uv) - w)
     assert residual.max() > 1.0  # it no longer passes through the noise ...
-    assert np.sqrt(np.mean((smooth(uv) - _wavy(uv)) ** 2)) < np.sqrt(np.mean((w - _wavy(uv)) ** 2))  # ... and is nearer the truth
+    rms = lambda v: float(np.sqrt(np.mean(v**2)))  # noqa: E731
+    assert rms(smooth(uv) - _wavy(uv)) < rms(w - _wavy(uv))  # ... and is nearer the truth than the data
 
 
 def test_a_translated_parameter_plane_gives_the_same_heights():
