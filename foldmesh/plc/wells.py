@@ -47,7 +47,10 @@ def segment_triangle_crossings(points: np.ndarray, vertices: np.ndarray, faces: 
         ts = ts[np.concatenate([[True], np.diff(ts) * np.linalg.norm(q - p) > tol])] if len(ts) else ts
         rows.extend((i, float(s), *(p + s * (q - p))) for s in ts)
     rows.sort(key=lambda r: (r[0], r[1]))
-    return np.array(rows, dtype=float).reshape(-1, 5)
+    rows = np.array(rows, dtype=float).reshape(-1, 5)
+    # A crossing at a trajectory vertex is found at the end of one segment and the start of the next.
+    apart = np.linalg.norm(np.diff(rows[:, 2:], axis=0), axis=1) > tol
+    return rows[np.concatenate([[True], apart])] if len(rows) else rows
 
 
 def _moller_trumbore(origin, direction, tri, tol):

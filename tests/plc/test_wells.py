@@ -40,8 +40,6 @@ def test_crossings_of_a_square_against_hand_computed_points(well, expected):
         assert found == pytest.approx(np.array(expected, float), abs=1e-12)
 
 
-@pytest.mark.xfail(strict=True, reason="a crossing at a trajectory vertex is found in both segments that meet there "
-                                       "(t = 1 and t = 0) and reported twice; see the test report")
 def test_a_crossing_at_a_survey_station_is_found_once():
     vertices, faces = SQUARE
     well = np.array([[2.0, 2.0, 3.0], [2.0, 2.0, 0.0], [2.0, 2.0, -3.0]])  # the middle station lies on the square
