@@ -80,11 +80,13 @@ def test_top_level_holds_only_core_pipeline_and_cli():
     assert not loose, f"modules at the package root that belong in a stage or the core: {loose}"
 
 
-@pytest.mark.parametrize("module", sorted(_modules()))
+#: Areas that may import any stage: the pipeline, the CLI, the package's lazy ``__init__``.
+ORCHESTRATION = ("pipeline", "cli", "__init__")
+
+
+@pytest.mark.parametrize("module", sorted(m for m in _modules() if _area(m) not in ORCHESTRATION))
 def test_stage_imports_only_core_and_earlier_stages(module):
     area = _area(module)
-    if area not in STAGES + ("geometry", "datatypes", "errors", "tol", "model", "datasets"):
-        pytest.skip("the pipeline, the CLI and the package's lazy __init__ may import any stage")
     if area in STAGES:
         allowed = set(CORE) | set(STAGES[: STAGES.index(area) + 1])
     elif area == "datasets":
