@@ -82,6 +82,9 @@ def _add_common(parser: argparse.ArgumentParser, *, output_required: bool = True
     parser.add_argument("-q", "--quiet", action="store_true", help="no progress output")
     parser.add_argument("--refine-length", type=float, help="override the model's [mesh] refine_length")
     parser.add_argument("--mesher", choices=MESHERS, help="override the model's [mesh] mesher")
+    parser.add_argument("--max-elements", type=int, metavar="N",
+                        help="override the model's [mesh] max_elements: the largest estimated mesh (tetrahedra + "
+                             "surface triangles + well nodes) a run may start")
     parser.add_argument("--format", action="append", metavar="FMT",
                         help="export format(s), repeatable or comma-separated, overriding [export] formats: "
                              "exodus, gmsh, ogs, stl, obj (mesh.vtu, surfaces.vtu and summary.json always)")
@@ -96,6 +99,8 @@ def _overridden(model, args):
         options["refine_length"] = args.refine_length
     if getattr(args, "mesher", None):
         options["mesher"] = args.mesher
+    if getattr(args, "max_elements", None) is not None:
+        options["max_elements"] = args.max_elements
     if options:
         model = replace(model, mesh=replace(model.mesh, **options))
     if getattr(args, "format", None):
@@ -104,9 +109,11 @@ def _overridden(model, args):
 
 
 def _run(model, args) -> int:
+    from foldmesh.io.output import check_output_folder
     from foldmesh.pipeline import mesh
 
     model = _overridden(model, args)
+    check_output_folder(args.output)  # before minutes of meshing, not after
     with _Reporter(args.quiet) as reporter:
         result = mesh(model, progress=reporter)
         reporter("write", f"writing {args.output}")
@@ -223,6 +230,7 @@ def add_compare_args(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("-o", "--output", type=Path, required=True, help="output folder")
     parser.add_argument("-q", "--quiet", action="store_true", help="no progress output")
     parser.add_argument("--refine-length", type=float, help="override the model's [mesh] refine_length")
+    parser.add_argument("--max-elements", type=int, metavar="N", help="override the model's [mesh] max_elements")
 
 
 def run_compare(args) -> int:
@@ -231,7 +239,10 @@ def run_compare(args) -> int:
     from foldmesh.pipeline import compare
     from foldmesh.report import VOLUME_TOLERANCE, write_comparison
 
+    from foldmesh.io.output import check_output_folder
+
     model = _overridden(load_model(args.model), args)
+    check_output_folder(args.output)
     with _Reporter(args.quiet) as reporter:
         comparison = compare(model, progress=reporter)
         written = write_comparison(comparison, args.output, progress=reporter)
@@ -309,11 +320,51 @@ def _one_line(exc: BaseException) -> str:
     return " ".join(str(exc).split())
 
 
+class _HeldWarnings(logging.Handler):
+    """Holds the library's warnings until the command ends: printed when it succeeds, dropped when it fails.
+
+    A failed run prints one line, its error; a warning logged on the way
+    there (e.g. by a stage that ran before the one that failed) would be a
+    second line describing a run that produced nothing.
+    """
+
+    def __init__(self):
+        super().__init__(level=logging.WARNING)
+        self.records: list[logging.LogRecord] = []
+        self.setFormatter(logging.Formatter("%(levelname)s %(name)s: %(message)s"))
+
+    def emit(self, record: logging.LogRecord) -> None:
+        self.records.append(record)
+
+    def release(self) -> None:
+        for record in self.records:
+            print(self.format(record), file=sys.stderr)
+        self.records.clear()
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; returns the exit code (see the module docstring)."""
     args = build_parser().parse_args(argv)
-    logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
-                        format="%(levelname)s %(name)s: %(message)s")
+    held = None
+    if args.verbose:
+        logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
+    else:
+        held = _HeldWarnings()
+        logging.getLogger("foldmesh").addHandler(held)
+        logging.getLogger("foldmesh").propagate = False
+    try:
+        code = _handle(args, argv)
+        if held is not None and code in (0, 1):
+            held.release()
+        return code
+    finally:
+        if held is not None:
+            logging.getLogger("foldmesh").removeHandler(held)
+            logging.getLogger("foldmesh").propagate = True
+
+
+def _handle(args, argv) -> int:
+    """The subcommand's exit code, with every error turned into one line (see the module docstring)."""
     try:
         return args.handler(args)
     except FoldmeshError as exc:

@@ -67,6 +67,12 @@ MAX_MIN_ANGLE = 34.0
 MIN_RADIUS_EDGE = 0.62
 #: Material ids are written as int32 (``MaterialIDs``).
 MAX_MATERIAL_ID = 2**31 - 1
+#: Default ``[mesh] max_elements``: tetrahedra + surface triangles + well nodes a run may plan (about 10 GB and an
+#: hour of TetGen on one core).
+MAX_ELEMENTS = 20_000_000
+#: Second over first singular value of a surface's centred points below which they lie on a line: data snapped to
+#: the data grid (1e-6 of the model) keep a spread of at least that much across any real surface.
+COLLINEAR = 1e-7
 #: Surface names with this prefix are reserved for the six faces of the domain box.
 RESERVED_PREFIX = "domain_"
 
@@ -75,6 +81,8 @@ RESERVED_PREFIX = "domain_"
 
 
 def _fail(label: str, key: str, value, problem: str) -> ModelError:
+    if isinstance(value, np.generic):
+        value = value.item()  # a plain number in the message, not np.float64(...)
     return ModelError(f"{label} {key} = {value!r}: {problem}")
 
 
@@ -247,6 +255,10 @@ class MeshOptions:
         of side ``refine_length``.
     preserve_surfaces : bool
         No Steiner points on the PLC facets (TetGen ``-Y``).
+    max_elements : int
+        Largest estimated mesh (tetrahedra + surface triangles + well nodes)
+        a run may start (:func:`foldmesh.volume.estimate_size`); above it the
+        run is refused before any expensive stage.
     """
 
     refine_length: float = 50.0
@@ -255,6 +267,7 @@ class MeshOptions:
     mesher: Mesher = "tetgen"
     max_volume: float | None = None
     preserve_surfaces: bool = True
+    max_elements: int = MAX_ELEMENTS
 
     def __post_init__(self) -> None:
         label = "[mesh]"
@@ -269,7 +282,17 @@ class MeshOptions:
         _set(self, refine_length=_length(label, "refine_length", self.refine_length), min_angle=min_angle,
              max_radius_edge=radius_edge, mesher=_choice(label, "mesher", self.mesher, MESHERS),
              max_volume=_optional_length(label, "max_volume", self.max_volume, unit="volume (model units cubed)"),
-             preserve_surfaces=_flag(label, "preserve_surfaces", self.preserve_surfaces))
+             preserve_surfaces=_flag(label, "preserve_surfaces", self.preserve_surfaces),
+             max_elements=_count(label, "max_elements", self.max_elements))
+
+
+def _count(label: str, key: str, value) -> int:
+    integer = isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
+    if isinstance(value, (float, np.floating)) and np.isfinite(value) and value == int(value):
+        integer, value = True, int(value)
+    if not (integer and value > 0):
+        raise _fail(label, key, value, "must be a positive whole number")
+    return int(value)
 
 
 @dataclass(frozen=True)
@@ -339,6 +362,17 @@ def check_surface_data(label: str, data) -> None:
                          f"(first: row {int(np.flatnonzero(bad)[0]) + 1}); remove or fill those rows")
     if len(points) < 3:
         raise ModelError(f"{label}: {len(points)} point(s) given, at least 3 are needed")
+    distinct = np.unique(points, axis=0)
+    if len(distinct) < 3:
+        raise ModelError(f"{label}: its {len(points)} points are only {len(distinct)} distinct point(s) "
+                         f"(first {[float(f'{c:.10g}') for c in distinct[0]]}); a surface needs at least 3 points "
+                         "that span an area — check the file's columns")
+    centred = distinct - distinct.mean(axis=0)
+    spread = np.linalg.svd(centred[:: max(1, len(centred) // 100000)], compute_uv=False)
+    if spread[1] <= COLLINEAR * spread[0]:
+        raise ModelError(f"{label}: its {len(distinct)} distinct points lie on one straight line (from "
+                         f"{[float(f'{c:.10g}') for c in distinct[0]]} to {[float(f'{c:.10g}') for c in distinct[-1]]}); "
+                         "a surface needs points that span an area — check the file's columns")
 
 
 @dataclass(frozen=True)
@@ -442,6 +476,7 @@ class Model:
             raise ModelError(f"{label}: mesher = \"tetwild\" cannot keep [[well]] {self.wells[0].name!r} as mesh "
                              'edges (fTetWild moves input vertices); use mesher = "tetgen", or remove the wells')
         if self.domain is not None:
+            _check_lengths(self)
             for unit in self.units:
                 outside = [list(p) for p in unit.seeds if not self.domain.contains(np.array([p]))[0]]
                 if outside:
@@ -486,6 +521,18 @@ class Model:
             wells=tuple(replace(w, data=move(w.data)) for w in self.wells),
             units=tuple(replace(u, seeds=tuple(tuple(np.add(p, offset)) for p in u.seeds)) for u in self.units),
         )
+
+
+def _check_lengths(model: Model) -> None:
+    """Refuse refine lengths longer than the domain: they cannot resolve it (and once sent TetGen astray)."""
+    largest = float(model.domain.extent.max())
+    lengths = [("[mesh] refine_length", model.mesh.refine_length)]
+    lengths += [(f"surface {s.name!r} refine_length", s.refine_length) for s in model.surfaces if s.refine_length]
+    lengths += [(f"well {w.name!r} refine_length", w.refine_length) for w in model.wells if w.refine_length]
+    for label, length in lengths:
+        if length > largest:
+            raise ModelError(f"{label} = {length:g} is longer than the domain box (its longest side is {largest:g}): "
+                             f"use at most {largest:g}, e.g. {largest / 10:g} for ten elements along it")
 
 
 def _check_unique(kind: str, names: list[str]) -> None:

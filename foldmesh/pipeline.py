@@ -14,7 +14,7 @@ import logging
 import time
 from collections.abc import Callable
 from contextlib import contextmanager
-from dataclasses import dataclass, field, replace
+from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
@@ -30,7 +30,7 @@ __all__ = ["mesh", "compare", "MeshResult", "STAGES"]
 
 log = logging.getLogger(__name__)
 
-STAGES = ("load", "surfaces", "intersect", "conform", "assemble", "volume", "regions", "quality")
+STAGES = ("load", "estimate", "surfaces", "intersect", "conform", "assemble", "volume", "regions", "quality")
 Progress = Callable[[str, str], None]
 
 
@@ -122,6 +122,9 @@ def mesh(model: Model, *, progress: Progress | None = None, isolate: bool = True
     with timer.stage("load", f"reading {len(model.surfaces)} surface(s)"):
         data = [load_surface(spec, origin=origin, tol=tol) for spec in model.surfaces]
         wells = [load_well(spec, origin=origin, tol=tol) for spec in model.wells]
+    size = volume.estimate_size(model, data, wells, box=box)
+    with timer.stage("estimate", size.describe()):
+        volume.check_size(size)
     with timer.stage("surfaces", "fitting surfaces (boundary, parameter plane, interpolation)"):
         fitted = [surface.fit_surface(spec, d, model=model, box=box, origin=origin, tol=tol)
                   for spec, d in zip(model.surfaces, data)]
@@ -132,14 +135,15 @@ def mesh(model: Model, *, progress: Progress | None = None, isolate: bool = True
         lengths = [w.refine_length or model.mesh.refine_length for w in model.wells]
         network = plc.build_network(sheets, sides, box, wells=wells, well_lengths=lengths, origin=origin, tol=tol)
     with timer.stage("conform", "remeshing every surface with its intersection lines"):
-        pieces = plc.conform_surfaces(sheets, network, sides, box, min_angle=model.mesh.min_angle, tol=tol)
+        pieces = plc.conform_surfaces(sheets, network, sides, box, min_angle=model.mesh.min_angle, tol=tol,
+                                       origin=origin)
     with timer.stage("assemble", "welding and checking the PLC"):
-        assembled = plc.assemble_plc(pieces, sheets, network, origin=origin, tol=tol)
+        assembled = plc.assemble_plc(pieces, sheets, network, origin=origin, tol=tol, units=units)
     mesher = volume.MESHER_NAMES[model.mesh.mesher]
     with timer.stage("volume", f"{mesher} on {len(assembled.plc.triangles)} triangles"):
         tetra = volume.mesh_volume(assembled.plc, model.mesh, isolate=isolate, tol=tol)
     with timer.stage("regions", "finding compartments and materials"):
-        regions = volume.find_regions(tetra, units, assembled.names)
+        regions = volume.find_regions(tetra, units, assembled.names, origin=origin)
     with timer.stage("quality", "measuring element quality"):
         quality = quality_summary(tetra.points, tetra.tets)
         volumes = tet_volumes(tetra.points, tetra.tets)
@@ -149,6 +153,7 @@ def mesh(model: Model, *, progress: Progress | None = None, isolate: bool = True
         checks += ["wells_are_mesh_edges"] if assembled.well_ids else []
     summary = build_summary(model, fitted, sheets, sides, network, assembled, tetra, regions, volumes, quality,
                             checks, wells_report, timer.timings, tol)
+    summary["estimate"] = {**asdict(size), "elements": size.elements}
     return _result(tetra, regions, assembled, summary, origin)
 
 

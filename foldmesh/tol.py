@@ -26,6 +26,8 @@ __all__ = [
     "DOUBLED_SPACING",
     "TRIPLE_POINT_REACH",
     "EXTENDED_AREA",
+    "FACE_CONTACT",
+    "FACE_CONTACT_AREA",
 ]
 
 #: Relative area (to the squared extent of a triangulated surface in its parameter plane) below which an input
@@ -50,6 +52,14 @@ TRIPLE_POINT_REACH = 1e3
 #: Relative area (to a surface's total area) above which the surface counts as extended past its data in the
 #: summary: below it the "extension" is the triangulation rounding the data's boundary.
 EXTENDED_AREA = 1e-3
+#: Relative distance (to the domain's diagonal) within which a surface's data point lies on a domain face.  Two
+#: sheets this close meet in intersection lines that coincide with the face's own edges and lines, which Triangle
+#: cannot mesh (it crashed on them at 1e-6 m in a 2.7 km box; 1 m below the face meshes): 1e-4 is well above the
+#: data grid and the snapping, and well below any practical refine length.
+FACE_CONTACT = 1e-4
+#: Area (in squared refine lengths of the surface) of its data on a domain face above which the surface lies on the
+#: face over an area (refused), not tangentially (a crest touching the top: allowed).
+FACE_CONTACT_AREA = 1.0
 
 
 @dataclass(frozen=True)

@@ -33,11 +33,13 @@ def _as_mesh(vertices, faces, name: str) -> tuple[np.ndarray, np.ndarray]:
     return vertices, faces
 
 
-def _where(point: np.ndarray) -> list:
-    return [float(f"{c:.6g}") for c in point]
+def _where(point: np.ndarray, origin=None) -> list:
+    """A place for a message, in the user's frame (``origin`` added back) and as plain numbers."""
+    point = np.asarray(point, dtype=float) + (0.0 if origin is None else np.asarray(origin, dtype=float))
+    return [float(f"{c:.10g}") for c in point]
 
 
-def boundary_edges(vertices, faces, *, name: str = "surface") -> np.ndarray:
+def boundary_edges(vertices, faces, *, name: str = "surface", origin=None) -> np.ndarray:
     """Edges used by exactly one triangle, oriented as in that triangle.
 
     Triangles with a repeated vertex index are ignored (they have no area and
@@ -74,7 +76,7 @@ def boundary_edges(vertices, faces, *, name: str = "surface") -> np.ndarray:
         a, b = divmod(int(unique[worst]), n)
         raise SurfaceError(
             f"surface {name!r} is not a manifold: {crowded.size} edge(s) are shared by more than two triangles "
-            f"(the edge between vertices {a} and {b}, near {_where(0.5 * (vertices[a] + vertices[b]))}, by "
+            f"(the edge between vertices {a} and {b}, near {_where(0.5 * (vertices[a] + vertices[b]), origin)}, by "
             f"{counts[worst]}); remove the duplicated or overlapping triangles there, or set as_points = true"
         )
     return directed[counts[inverse.ravel()] == 1]
@@ -91,7 +93,7 @@ def loop_vector_area(points: np.ndarray) -> np.ndarray:
     return 0.5 * np.cross(p, np.roll(p, -1, axis=0)).sum(axis=0)
 
 
-def mesh_loops(vertices, faces, *, name: str = "surface") -> list[np.ndarray]:
+def mesh_loops(vertices, faces, *, name: str = "surface", origin=None) -> list[np.ndarray]:
     """Closed boundary loops of a triangulated surface, outer loop first.
 
     Parameters
@@ -100,6 +102,8 @@ def mesh_loops(vertices, faces, *, name: str = "surface") -> list[np.ndarray]:
     faces : (m, 3) int
     name : str
         Surface name for messages.
+    origin : (3,) float, optional
+        Origin of the vertices' frame in the user's frame: messages give places there.
 
     Returns
     -------
@@ -121,7 +125,7 @@ def mesh_loops(vertices, faces, *, name: str = "surface") -> list[np.ndarray]:
         a "bow tie"); the message names the surface and the location.
     """
     vertices, faces = _as_mesh(vertices, faces, name)
-    edges = boundary_edges(vertices, faces, name=name)
+    edges = boundary_edges(vertices, faces, name=name, origin=origin)
     if len(edges) == 0:
         return []
     n = len(vertices)
@@ -131,7 +135,7 @@ def mesh_loops(vertices, faces, *, name: str = "surface") -> list[np.ndarray]:
         v = int(pinched[0])
         raise SurfaceError(
             f"surface {name!r} is not a manifold: {pinched.size} vertex(es) join more than two boundary edges, "
-            f"first vertex {v} at {_where(vertices[v])} ({degree[v]} boundary edges) — two pieces of the surface "
+            f"first vertex {v} at {_where(vertices[v], origin)} ({degree[v]} boundary edges) — two pieces of the surface "
             "touch only at a point there (a bow tie); separate or merge the pieces at that vertex, or set "
             "as_points = true"
         )

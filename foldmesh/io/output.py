@@ -12,6 +12,7 @@ import functools
 import json
 import os
 import shutil
+import socket
 import tempfile
 import time
 from collections.abc import Iterator
@@ -25,7 +26,8 @@ from foldmesh.io.ogs import surface_file_stems, write_boundary_meshes
 from foldmesh.io.vtu import write_mesh_vtu, write_surfaces_vtu, write_wells_vtu
 
 __all__ = ["write_result", "write_mesh_vtu", "write_surfaces_vtu", "write_wells_vtu", "EXPORTERS", "Export",
-           "staging_folder", "move_into_place", "write_json"]
+           "staging_folder", "move_into_place", "write_json", "check_output_folder", "clean_stale", "RUN_OUTPUTS",
+           "STAGING_PREFIX"]
 
 
 def write_result(result, outdir, *, formats=("vtu",)) -> list[Path]:
@@ -61,7 +63,7 @@ def write_result(result, outdir, *, formats=("vtu",)) -> list[Path]:
         summary["export"] = {"formats": list(chosen), "timings_s": timings,
                              "bytes": {f: (staging / f).stat().st_size for f in files}}
         write_json(staging / "summary.json", summary)
-        return move_into_place(staging, outdir, summary["files"], stale=_OUTPUTS)
+        return move_into_place(staging, outdir, summary["files"], stale=RUN_OUTPUTS)
 
 
 def _formats(formats) -> list[str]:
@@ -76,6 +78,47 @@ def _formats(formats) -> list[str]:
 
 #: What each format writes at the top of the output folder; left-overs of an older run are removed.
 _OUTPUTS = ("mesh.exo", "mesh.msh", "ogs", "surfaces", "wells.vtu")
+#: Everything a foldmesh run may have written at the top of an output folder (mesh, report, compare): a new run
+#: removes what of it it does not write, so the folder never describes two runs.
+RUN_OUTPUTS = ("mesh.vtu", "surfaces.vtu", "summary.json", *_OUTPUTS, "report.html", "compare.json", "tetgen", "tetwild")
+#: Prefix of the staging folders; one that belongs to no live process is removed by the next run.
+STAGING_PREFIX = ".foldmesh-"
+#: In a staging folder: who owns it (pid, process start time, host).
+_OWNER = ".owner.json"
+#: In a staging folder: the switch into place has begun (what moves, what goes); a dead run's switch is finished.
+_JOURNAL = ".commit.json"
+#: Seconds after which a staging folder without an owner file (its run died while creating it) is stale.
+_UNOWNED_AGE = 60.0
+
+
+def check_output_folder(outdir) -> Path:
+    """``outdir`` as a Path, after checking that it is (or can become) a writable folder.
+
+    Called before meshing, so that a bad ``-o`` fails at once rather than
+    after the whole mesh was computed.
+
+    Raises
+    ------
+    InputError
+        ``outdir`` or a folder above it is a file, or the folder cannot be
+        created or written.
+    """
+    outdir = Path(outdir)
+    if outdir.exists() and not outdir.is_dir():
+        raise InputError(f"output folder {str(outdir)!r} is an existing file, not a folder: name a folder "
+                         "(it is created if missing)")
+    parent = outdir
+    while not parent.exists():
+        parent = parent.parent if parent.parent != parent else None
+        if parent is None:
+            break
+    if parent is not None and not parent.is_dir():
+        raise InputError(f"output folder {str(outdir)!r} cannot be created: {str(parent)!r} is a file, not a "
+                         "folder; choose another path")
+    if parent is not None and not os.access(parent, os.W_OK | os.X_OK):
+        raise InputError(f"output folder {str(outdir)!r} cannot be written: no permission to write in "
+                         f"{str(parent)!r}; choose another path")
+    return outdir
 
 
 @contextmanager
@@ -84,11 +127,16 @@ def staging_folder(outdir) -> Iterator[Path]:
 
     Files are written into it and then renamed into place with
     :func:`move_into_place`, so a failed run leaves no partial output files.
+    It records its owner (pid and process start time), so that the next run
+    into ``outdir`` removes it if its run was killed (:func:`clean_stale`);
+    a live run's staging folder is never touched.
     """
-    outdir = Path(outdir)
+    outdir = check_output_folder(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
-    staging = Path(tempfile.mkdtemp(prefix=".foldmesh-", dir=outdir))
+    clean_stale(outdir)
+    staging = Path(tempfile.mkdtemp(prefix=STAGING_PREFIX, dir=outdir))
     try:
+        _write_atomic(staging / _OWNER, json.dumps(_owner()))
         yield staging
     finally:
         shutil.rmtree(staging, ignore_errors=True)
@@ -109,18 +157,121 @@ def move_into_place(staging: Path, outdir: Path, files: list[str], *, stale=()) 
     stale : sequence of str
         Top-level names of earlier outputs that are removed when this run
         does not write them.
+
+    The switch holds an exclusive lock on ``outdir`` (two runs switch one
+    after the other, never interleaved) and is journaled: if the process
+    dies during it, the next run into ``outdir`` finishes it from the
+    complete staging folder, so the folder ends holding one run's files.
     """
     outdir = Path(outdir)
     tops = list(dict.fromkeys(f.split("/", 1)[0] for f in files))
+    gone = [name for name in stale if name not in tops]
+    with _locked(outdir):
+        _write_atomic(staging / _JOURNAL, json.dumps({"tops": tops, "stale": gone}))
+        _switch(staging, outdir, tops, gone)
+    return [outdir / f for f in files]
+
+
+def _switch(staging: Path, outdir: Path, tops: list[str], gone: list[str]) -> None:
+    """The renames of :func:`move_into_place`; repeatable (a name no longer in ``staging`` has moved already)."""
     for name in tops:
+        if not (staging / name).exists():
+            continue
         if (outdir / name).is_dir():
             # The old folder is left in staging and removed with it.
             os.replace(outdir / name, staging / f".old-{name}")
         os.replace(staging / name, outdir / name)
-    for name in stale:
-        if name not in tops and (outdir / name).exists():
+    for name in gone:
+        if (outdir / name).exists() or (outdir / name).is_symlink():
             os.replace(outdir / name, staging / f".old-{name}")
-    return [outdir / f for f in files]
+
+
+def clean_stale(outdir) -> list[Path]:
+    """Remove the staging folders in ``outdir`` whose run is dead; finish their switch if it had begun.
+
+    A staging folder is stale when its owner process no longer runs (or is
+    another process with the same pid: the start time differs), or when it
+    has no owner file and is older than a minute.  Returns the removed folders.
+    """
+    outdir = Path(outdir)
+    removed = []
+    if not outdir.is_dir():
+        return removed
+    with _locked(outdir):
+        for staging in sorted(outdir.glob(f"{STAGING_PREFIX}*")):
+            if not staging.is_dir() or _alive(staging):
+                continue
+            journal = _read_json(staging / _JOURNAL)
+            if journal is not None:
+                _switch(staging, outdir, list(journal.get("tops", [])), list(journal.get("stale", [])))
+            shutil.rmtree(staging, ignore_errors=True)
+            removed.append(staging)
+    return removed
+
+
+@contextmanager
+def _locked(outdir: Path):
+    """An exclusive advisory lock on the folder itself (no lock file is left behind); none where unsupported."""
+    try:
+        import fcntl
+    except ImportError:  # Windows: no advisory locks on folders
+        yield
+        return
+    handle = os.open(outdir, os.O_RDONLY)
+    try:
+        fcntl.flock(handle, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(handle)  # closing releases the lock
+
+
+def _owner() -> dict:
+    return {"pid": os.getpid(), "start": _start_time(os.getpid()), "host": socket.gethostname()}
+
+
+def _start_time(pid: int) -> str | None:
+    """The process's start time in clock ticks since boot (Linux), which tells a reused pid apart."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return None
+    return stat.rsplit(")", 1)[1].split()[19]
+
+
+def _alive(staging: Path) -> bool:
+    """Whether the run that owns ``staging`` may still be running."""
+    owner = _read_json(staging / _OWNER)
+    if owner is None:
+        try:
+            return time.time() - staging.stat().st_mtime < _UNOWNED_AGE
+        except OSError:
+            return False
+    if owner.get("host") != socket.gethostname():
+        return True  # a run on another machine sharing the folder: not ours to judge
+    pid = owner.get("pid")
+    if not isinstance(pid, int):
+        return False
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        pass  # exists, owned by someone else
+    start = owner.get("start")
+    return start is None or _start_time(pid) in (None, start)
+
+
+def _read_json(path: Path):
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+
+
+def _write_atomic(path: Path, text: str) -> None:
+    temporary = path.with_name(path.name + ".tmp")
+    temporary.write_text(text)
+    os.replace(temporary, path)
 
 
 def write_json(path, data) -> None:

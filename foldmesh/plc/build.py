@@ -83,7 +83,8 @@ def build_network(sheets, sides: dict, box: Box, *, wells=(), well_lengths=(), o
     lines = intersection_lines(meshes, bounds, clip_lower=clip_lower, clip_upper=clip_upper,
                                tol=tol.intersect_distance, quantize=tol.quantize)
     check_horizon_crossings(lines, sheets, sides, box, origin, tol)
-    lines, triple = insert_triple_points(lines, [s.to_uv for s in sheets], tol=tol.snap_distance)
+    lines, triple = insert_triple_points(lines, [s.to_uv for s in sheets], tol=tol.snap_distance, origin=origin,
+                                        names=[s.name for s in sheets])
     rings = {k: s.rings(0.5 * s.length) for k, s in enumerate(sheets) if s.finite}
     loops, tips = loop_lines(lines, rings, tol=tol.snap_distance)
     loops = _keep_mesh_vertices(loops, sheets)

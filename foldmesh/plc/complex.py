@@ -10,6 +10,7 @@ from foldmesh.datatypes import PLC
 from foldmesh.plc.assemble import weld
 from foldmesh.plc.build import Network
 from foldmesh.plc.checks import check_plc
+from foldmesh.plc.seeds import check_seeds
 from foldmesh.plc.wells import attach_segments
 from foldmesh.tol import Tolerance
 
@@ -38,7 +39,7 @@ class AssembledPLC:
     well_ids: list = field(default_factory=list)
 
 
-def assemble_plc(pieces, sheets, network: Network, *, origin, tol: Tolerance) -> AssembledPLC:
+def assemble_plc(pieces, sheets, network: Network, *, origin, tol: Tolerance, units=()) -> AssembledPLC:
     """Weld the conformed surfaces, check the PLC and attach the well chains.
 
     Parameters
@@ -51,17 +52,23 @@ def assemble_plc(pieces, sheets, network: Network, *, origin, tol: Tolerance) ->
     origin : (3,) float
         For messages in model coordinates.
     tol : Tolerance
+    units : sequence of UnitSpec
+        Seeds in local coordinates: checked against the PLC
+        (:func:`foldmesh.plc.seeds.check_seeds`) before any volume meshing.
 
     Raises
     ------
     PLCError
         The PLC is not closed, has degenerate triangles or intersects itself.
+    ModelError
+        A seed lies on a surface, or two units' seeds share a compartment.
     """
     names = {s.marker: s.name for s in sheets}
     complex_ = weld(pieces, tol=tol.merge_distance)
     finite = {s.marker for s in sheets if s.finite}
     checks = check_plc(complex_, names, min_area=tol.min_area, tol=tol.intersect_distance, origin=origin,
                        allow_free=finite)
+    check_seeds(complex_, units, names, tol=tol, origin=origin)
     chains = network.wells.chains
     if not chains:
         return AssembledPLC(complex_, names, checks)

@@ -21,7 +21,7 @@ __all__ = ["surface_constraints", "conform_surfaces", "conform_sheet"]
 
 
 def conform_surfaces(sheets, network: Network, sides: dict, box: Box, *, min_angle: float,
-                     tol: Tolerance) -> list[tuple[np.ndarray, np.ndarray, int]]:
+                     tol: Tolerance, origin=(0.0, 0.0, 0.0)) -> list[tuple[np.ndarray, np.ndarray, int]]:
     """Each sheet remeshed with its constraints and clipped: ``(vertices, triangles, marker)`` per sheet.
 
     Parameters
@@ -37,12 +37,14 @@ def conform_surfaces(sheets, network: Network, sides: dict, box: Box, *, min_ang
     min_angle : float
         Triangle's minimum angle, degrees.
     tol : Tolerance
+    origin : (3,) float
+        The local frame's origin in the user's frame (messages give places there).
     """
     corners = box.grown(tol.outline_reach * max(s.length for s in sheets)).corners
     pieces = []
     for k, sheet in enumerate(sheets):
         vertices, triangles = conform_sheet(sheet, k, network.lines, corners, min_angle=min_angle, tol=tol,
-                                            points=network.wells.crossings.get(k))
+                                            points=network.wells.crossings.get(k), origin=origin)
         centroids = vertices[triangles].mean(axis=1)
         keep = box.contains(centroids, tol=tol.snap_distance) & kept_side(centroids, sides.get(k, []), sheets)
         pieces.append((vertices, triangles[keep], sheet.marker))
@@ -50,7 +52,7 @@ def conform_surfaces(sheets, network: Network, sides: dict, box: Box, *, min_ang
 
 
 def conform_sheet(sheet, index: int, lines, outline_corners: np.ndarray, *, min_angle: float, tol: Tolerance,
-                  points=None) -> tuple[np.ndarray, np.ndarray]:
+                  points=None, origin=(0.0, 0.0, 0.0)) -> tuple[np.ndarray, np.ndarray]:
     """One sheet triangulated with its lines as constraints and lifted; constraint nodes keep their coordinates.
 
     A finite sheet is bounded by its own loops (which are among its lines);
@@ -65,7 +67,8 @@ def conform_sheet(sheet, index: int, lines, outline_corners: np.ndarray, *, min_
     outline = np.zeros((0, 2)) if sheet.finite else sheet.outline(outline_corners, sheet.length)
     uv, xyz, segments = surface_constraints(lines, index, sheet.to_uv, outline, points=points)
     tri_uv, triangles = triangulate(uv, segments, length=sheet.length, min_angle=min_angle, snap=tol.quantize,
-                                    name=sheet.name)
+                                    name=sheet.name, stage="conform",
+                                    locate=lambda p: sheet.lift(p) + np.asarray(origin, dtype=float))
     if len(sheet.loops) > 1:
         centroids = tri_uv[triangles].mean(axis=1)
         in_hole = np.zeros(len(triangles), dtype=bool)

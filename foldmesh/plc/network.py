@@ -96,7 +96,8 @@ def _canonical(points: np.ndarray, closed: bool, origin, quantize):
     return keys[0], points, closed
 
 
-def insert_triple_points(lines: list[Line], to_uv, *, tol: float) -> tuple[list[Line], np.ndarray]:
+def insert_triple_points(lines: list[Line], to_uv, *, tol: float, origin=(0.0, 0.0, 0.0),
+                         names=None) -> tuple[list[Line], np.ndarray]:
     """Find where three surfaces meet and insert those points into all three lines.
 
     Two lines on the same surface ``a`` (with partners ``b`` and ``c``) cross
@@ -145,7 +146,9 @@ def insert_triple_points(lines: list[Line], to_uv, *, tol: float) -> tuple[list[
                     inserts[ky].append((int(j), t, p))
                     third = _find_line((min(b, c), max(b, c)), p, lines, tol)
                     if third is None:
-                        log.warning("triple point %s of surfaces %s has no line between the other two", p, (a, b, c))
+                        label = [names[k] if names else k for k in (a, b, c)]
+                        log.warning("triple point %s of surfaces %s has no line between the other two",
+                                    [float(f"{v:.10g}") for v in p + np.asarray(origin, dtype=float)], label)
                         continue
                     kz, seg, u = third
                     inserts[kz].append((seg, u, p))

@@ -21,7 +21,7 @@ import numpy as np
 
 from foldmesh.datatypes import TetMesh
 from foldmesh.geometry.quality import tet_volumes
-from foldmesh.io.output import move_into_place, staging_folder, write_json
+from foldmesh.io.output import RUN_OUTPUTS, move_into_place, staging_folder, write_json
 from foldmesh.report import html
 from foldmesh.report.facts import METRICS, boundary_distance, histogram_edges, mesh_facts, quality_arrays
 from foldmesh.report.sections import histogram_section, quality_section, render_all, views_section
@@ -197,7 +197,8 @@ def write_comparison(comparison: Comparison, outdir, *, progress=None) -> list[P
             result.write(staging / key)
         write_json(staging / "compare.json", comparison.data)
         (staging / "report.html").write_text(page, encoding="utf-8")
-        return move_into_place(staging, outdir, [*comparison.results, "compare.json", "report.html"])
+        return move_into_place(staging, outdir, [*comparison.results, "compare.json", "report.html"],
+                               stale=RUN_OUTPUTS)
 
 
 def comparison_page(comparison: Comparison, views: dict) -> str:

@@ -23,9 +23,9 @@ from foldmesh.surface.fitted import FittedSurface
 from foldmesh.surface.interpolate import fit_height, merge_duplicates
 from foldmesh.surface.triangulated import sheet_from_mesh
 from foldmesh.surface.sheet import Sheet
-from foldmesh.tol import Tolerance
+from foldmesh.tol import FACE_CONTACT, FACE_CONTACT_AREA, Tolerance
 
-__all__ = ["fit_surface", "fault_blocks", "kept_side", "FAULT_BLOCK_SHARE"]
+__all__ = ["fit_surface", "check_face_contact", "fault_blocks", "kept_side", "FAULT_BLOCK_SHARE"]
 
 log = logging.getLogger(__name__)
 
@@ -69,8 +69,9 @@ def fit_surface(spec: SurfaceSpec, data: PointCloud | TriSurface, *, model: Mode
                            "coordinates (units, UTM zone, z up vs depth) or the domain")
     marker = 1 + [s.name for s in model.surfaces].index(spec.name)
     length = model.refine_length(spec)
+    check_face_contact(spec.name, pts, box, length=length, origin=origin, tol=tol)
     if isinstance(data, TriSurface):
-        return _fit_mesh(spec, data, marker, length)
+        return _fit_mesh(spec, data, marker, length, origin)
     route = routing.choose(pts, unfold_method=spec.unfold, boundary_method=spec.boundary, name=spec.name, tol=tol)
     if route["unfold"] == "isomap":
         return routing.fit_folded(spec, pts, marker=marker, length=length, box=box, origin=origin, tol=tol,
@@ -78,11 +79,52 @@ def fit_surface(spec: SurfaceSpec, data: PointCloud | TriSurface, *, model: Mode
     return _fit_height_field(spec, pts, marker, length, route, tol)
 
 
-def _fit_mesh(spec: SurfaceSpec, data: TriSurface, marker: int, length: float) -> FittedSurface:
+def check_face_contact(name: str, points: np.ndarray, box: Box, *, length: float, origin, tol: Tolerance) -> None:
+    """Refuse a surface whose data lie on a face of the domain box over an area.
+
+    A surface that coincides with a domain face over an area *is* that face:
+    foldmesh meshes the face anyway (``domain_xmin`` ... ``domain_zmax``), and
+    two coincident sheets cannot be meshed (their intersection lines coincide
+    with the face's).  Touching a face along a line or at a point (a crest on
+    the top face) is allowed.  Points within :data:`~foldmesh.tol.FACE_CONTACT`
+    of the domain's diagonal of a face count as on it; their extent on the
+    face above :data:`~foldmesh.tol.FACE_CONTACT_AREA` squared refine lengths
+    makes an area.
+
+    Raises
+    ------
+    SurfaceError
+        Naming the surface, the face, how many points lie on it, and the fix.
+    """
+    from foldmesh.surface.sheet import BOX_FACE_NAMES
+
+    lower, upper = np.asarray(box.lower), np.asarray(box.upper)
+    reach = FACE_CONTACT * tol.scale
+    for k, face in enumerate(BOX_FACE_NAMES):
+        axis, level = k // 2, (lower if k % 2 == 0 else upper)[k // 2]
+        on = np.abs(points[:, axis] - level) <= reach
+        if on.sum() < 3:
+            continue
+        across = np.delete(points[on], axis, axis=1)
+        try:
+            area = abs(boundary.loop_area(across[boundary.convex_loop(across)]))
+        except SurfaceError:  # the points on the face are collinear or coincide: a line or a point, no area
+            area = 0.0
+        if area > FACE_CONTACT_AREA * length**2:
+            coordinate = "xyz"[axis]
+            raise SurfaceError(
+                f"surface {name!r} lies on the domain face {face} ({coordinate} = {level + origin[axis]:.10g}) over "
+                f"an area of {area:.4g} (model units squared; {int(on.sum())} of its {len(points)} points are within "
+                f"{reach:.3g} of the face): a surface on a domain face is that face, which foldmesh meshes anyway — "
+                f"remove the surface, or move the box face away from it (e.g. {coordinate}"
+                f"{'min' if k % 2 == 0 else 'max'} by a few refine lengths)")
+
+
+def _fit_mesh(spec: SurfaceSpec, data: TriSurface, marker: int, length: float, origin) -> FittedSurface:
     """A triangulated surface meshed by its own triangles inside its exact boundary loops."""
     pts = data.vertices
     frame, _ = unfold.parameterize(pts, method="pca")
-    loops = boundary.mesh_loops(pts, data.faces, name=spec.name)
+    loops = boundary.mesh_loops(pts, data.faces, name=spec.name, origin=origin)
     sheet = sheet_from_mesh(spec.name, marker, spec.role, pts, data.faces, loops, frame, length, unfold=spec.unfold)
     edges = pts[data.faces] - pts[np.roll(data.faces, -1, axis=1)]
     return FittedSurface(sheet, sheet.to_uv(sheet.loops[0]), unfold.planarity(pts), len(pts),

@@ -299,7 +299,15 @@ def hole_seed(loop_uv: np.ndarray, name: str) -> np.ndarray:
 
     k = len(loop_uv)
     ring = np.arange(k)
-    result = tr.triangulate({"vertices": loop_uv, "segments": np.column_stack([ring, np.roll(ring, -1)])}, "pQ")
+    from foldmesh.geometry.isolate import run_isolated
+    from foldmesh.surface.triangulate import check_pslg
+
+    pslg = {"vertices": np.ascontiguousarray(loop_uv, dtype=float),
+            "segments": np.column_stack([ring, np.roll(ring, -1)]).astype(np.int32)}
+    check_pslg(pslg["vertices"], pslg["segments"], name=name)
+    result = run_isolated(tr.triangulate, pslg, "pQ", fail=lambda what: SurfaceError(
+        f"surface {name!r}: Triangle {what} on a hole of {k} boundary vertices; the hole's boundary crosses itself "
+        "in the parameter plane"))
     tris = np.asarray(result.get("triangles", np.zeros((0, 3))), dtype=np.int64)
     if len(tris) == 0:
         raise SurfaceError(f"surface {name!r}: a hole of {k} boundary vertices has no area in the parameter plane")

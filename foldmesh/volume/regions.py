@@ -59,6 +59,7 @@ def assign_materials(
     units,
     *,
     neighbours: dict[int, list[str]],
+    origin=(0.0, 0.0, 0.0),
 ) -> tuple[np.ndarray, list[dict], list[str]]:
     """Give every compartment a material.
 
@@ -72,6 +73,8 @@ def assign_materials(
         Units with their material ids and seed points.
     neighbours : dict
         Names of the surfaces bounding each compartment, for naming unseeded ones.
+    origin : (3,) float
+        Origin of the points' frame in the user's frame: messages give seeds there.
 
     Returns
     -------
@@ -86,14 +89,15 @@ def assign_materials(
         if not unit.seeds:
             continue
         found = locate_points(points, tets, np.asarray(unit.seeds, dtype=float))
-        for seed, tet in zip(unit.seeds, found):
+        for local, tet in zip(unit.seeds, found):
+            seed = [float(f"{c:.10g}") for c in np.add(local, origin)]
             if tet < 0:
-                raise ModelError(f"unit {unit.name!r}: seed {list(seed)} lies outside the meshed domain; "
+                raise ModelError(f"unit {unit.name!r}: seed {seed} lies outside the meshed domain; "
                                  "move it inside the unit it names")
             comp = int(compartments[tet])
             if comp in owner and owner[comp][0] != unit.name:
                 raise ModelError(f"units {owner[comp][0]!r} and {unit.name!r} have seeds in the same compartment "
-                                 f"(seed {list(seed)}); move one seed across the surface that separates them")
+                                 f"(seed {seed}); move one seed across the surface that separates them")
             owner[comp] = (unit.name, unit.material_id)
     materials: dict[int, dict] = {}
     for unit in units:
@@ -152,7 +156,7 @@ class Regions:
     face_tets: np.ndarray
 
 
-def find_regions(volume_mesh, units, names: dict[int, str]) -> Regions:
+def find_regions(volume_mesh, units, names: dict[int, str], *, origin=(0.0, 0.0, 0.0)) -> Regions:
     """Compartments, marked faces and materials of a meshed PLC.
 
     Parameters
@@ -163,6 +167,8 @@ def find_regions(volume_mesh, units, names: dict[int, str]) -> Regions:
         Seeds in the mesh's coordinates.
     names : dict
         Facet marker -> surface name (to name unseeded compartments).
+    origin : (3,) float
+        Origin of the mesh's frame in the user's frame, for messages.
     """
     compartments = np.round(volume_mesh.attributes).astype(np.int64)
     marked = volume_mesh.face_markers > 0
@@ -171,7 +177,7 @@ def find_regions(volume_mesh, units, names: dict[int, str]) -> Regions:
     face_tets = volume_mesh.face_tets[marked]
     neighbours = bounding_surfaces(compartments, markers, face_tets, names)
     material_ids, materials, warnings = assign_materials(volume_mesh.points, volume_mesh.tets, compartments, units,
-                                                         neighbours=neighbours)
+                                                         neighbours=neighbours, origin=origin)
     return Regions(compartments, material_ids, materials, warnings, faces, markers, face_tets)
 
 
