@@ -24,6 +24,7 @@ import logging
 import os
 import sys
 import tempfile
+import threading
 import time
 import traceback
 from pathlib import Path
@@ -342,8 +343,37 @@ class _HeldWarnings(logging.Handler):
         self.records.clear()
 
 
+class _Interrupts:
+    """Remembers that Ctrl-C (SIGINT) or SIGTERM arrived, and raises KeyboardInterrupt for both.
+
+    An interrupt that lands inside an import (numpy, numba, ...) surfaces as
+    some other exception (``ImportError: initialization failed``); the flag
+    tells it apart from a bug.
+    """
+
+    def __init__(self):
+        self.seen = False
+
+    def __call__(self, number, frame):
+        self.seen = True
+        raise KeyboardInterrupt
+
+    def install(self) -> None:
+        import signal
+
+        if threading.current_thread() is not threading.main_thread():
+            return  # signals can only be handled in the main thread
+        for number in (signal.SIGINT, signal.SIGTERM):
+            if signal.getsignal(number) in (signal.default_int_handler, signal.SIG_DFL):
+                signal.signal(number, self)
+
+
+_INTERRUPTS = _Interrupts()
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; returns the exit code (see the module docstring)."""
+    _INTERRUPTS.install()
     args = build_parser().parse_args(argv)
     held = None
     if args.verbose:
@@ -378,6 +408,9 @@ def _handle(args, argv) -> int:
         print(f"foldmesh: error: {_one_line(exc)}", file=sys.stderr)
         return EXIT_ERROR
     except Exception as exc:  # noqa: BLE001 - the one place that turns a bug into a report instead of a traceback
+        if _INTERRUPTS.seen:
+            print("foldmesh: interrupted", file=sys.stderr)
+            return EXIT_INTERRUPTED
         written = _write_traceback(exc, argv)
         what = ": ".join(filter(None, [type(exc).__name__, _one_line(exc)]))
         print(f"foldmesh: internal error: {what} ({written}; please report it)", file=sys.stderr)

@@ -12,10 +12,13 @@ itself, after the same input validation.
 
 from __future__ import annotations
 
+import faulthandler
 import os
 import pickle
 import signal
 from collections.abc import Callable
+
+from foldmesh.errors import FoldmeshError
 
 __all__ = ["run_isolated", "isolation_available"]
 
@@ -51,11 +54,12 @@ def run_isolated(func: Callable, *args, fail: Callable[[str], Exception], **kwar
     if pid == 0:  # the child: compute, answer, and leave without running the parent's exit handlers
         code = 0
         try:
+            faulthandler.disable()  # a crash is reported by the parent, as one error; no dump from here
             os.close(read_end)
             try:
-                payload = pickle.dumps(func(*args, **kwargs), protocol=pickle.HIGHEST_PROTOCOL)
-            except BaseException as exc:  # noqa: BLE001 - sent to the parent, which raises it as `fail`
-                payload, code = f"{type(exc).__name__}: {exc}".encode(), _RAISED
+                payload = pickle.dumps((True, func(*args, **kwargs)), protocol=pickle.HIGHEST_PROTOCOL)
+            except BaseException as exc:  # noqa: BLE001 - sent to the parent, which raises it (or `fail`)
+                payload, code = _pickled_error(exc), _RAISED
             with os.fdopen(write_end, "wb") as pipe:
                 pipe.write(payload)
         finally:
@@ -72,11 +76,24 @@ def run_isolated(func: Callable, *args, fail: Callable[[str], Exception], **kwar
     if os.WIFSIGNALED(status):
         raise fail(f"crashed with signal {_signal_name(os.WTERMSIG(status))}")
     code = os.WEXITSTATUS(status)
-    if code == _RAISED:
-        raise fail(f"failed ({payload.decode(errors='replace')})")
-    if code != 0 or not payload:
+    if code not in (0, _RAISED) or not payload:
         raise fail(f"exited with code {code} and no result")
-    return pickle.loads(payload)
+    ok, value = pickle.loads(payload)
+    if ok:
+        return value
+    if isinstance(value, FoldmeshError):
+        raise value  # the call's own error (e.g. an InputError of a reader), as if it had run here
+    raise fail(f"failed ({value})")
+
+
+def _pickled_error(exc: BaseException) -> bytes:
+    """A FoldmeshError itself (the parent re-raises it), anything else as its text."""
+    if isinstance(exc, FoldmeshError):
+        try:
+            return pickle.dumps((False, exc))
+        except Exception:  # noqa: BLE001 - an unpicklable error travels as text
+            pass
+    return pickle.dumps((False, f"{type(exc).__name__}: {exc}"))
 
 
 def _kill(pid: int) -> None:

@@ -90,7 +90,7 @@ def check_header(file: Path) -> dict:
     raw = file.read_bytes()
     end = raw.find(b"end_header", 0, _MAX_HEADER)
     if not raw.startswith(b"ply") or end < 0:
-        raise InputError(f"{file}: not a PLY file (no 'ply' magic line or no 'end_header' in the first "
+        raise InputError(f"{file}: not a readable PLY file (no 'ply' magic line or no 'end_header' in the first "
                          f"{_MAX_HEADER} bytes); export it again as PLY")
     newline = raw.find(b"\n", end)
     body = len(raw) if newline < 0 else newline + 1
@@ -111,8 +111,9 @@ def check_header(file: Path) -> dict:
                                  "count of 0 or more — the header is corrupt, export the file again")
             elements.append((words[1], int(words[2]), []))
         elif words[0] == "property":
-            types = words[2:4] if len(words) >= 2 and words[1] == "list" else words[1:2]
-            if not elements or not types or any(t not in _SIZES for t in types):
+            is_list = len(words) >= 2 and words[1] == "list"
+            types = words[2:4] if is_list else words[1:2]
+            if (not elements or len(words) != (5 if is_list else 3) or any(t not in _SIZES for t in types)):
                 raise InputError(f"{file}: header line {number} {line.strip()!r} is not a valid PLY property; "
                                  f"types are {sorted(set(_SIZES))} — export the file again")
             elements[-1][2].append((words[-1], words[1:-1]))

@@ -21,6 +21,7 @@ import numpy as np
 
 from foldmesh.datatypes import PointCloud, Polyline, TriSurface
 from foldmesh.errors import InputError
+from foldmesh.geometry.isolate import run_isolated
 from foldmesh.io.registry import (
     MIN_POLYLINE_POINTS,
     as_surface,
@@ -131,6 +132,17 @@ def read(path, *, name: str | None = None) -> PointCloud | TriSurface:
         volume cells, or non-finite coordinates.
     """
     file = check_file(path)
+    return run_isolated(_read, file, default_name(file, name), fail=_crashed(file))
+
+
+def _crashed(file: Path):
+    """The error of a VTK reader that crashed (it runs in a forked child: garbled files can segfault it)."""
+    return lambda what: InputError(f"{file}: the VTK reader {what} on this file; it is corrupt or not a "
+                                   f"{file.suffix.lower()} file — export it again")
+
+
+def _read(file: Path, name: str) -> PointCloud | TriSurface:
+    """:func:`read` on a checked file, in the process that runs it."""
     dataset = _read_dataset(file)
     vertices = np.array(dataset.points, dtype=np.float64)
     poly, point_ids = _polydata(dataset, file)
@@ -178,9 +190,14 @@ def read_polyline(path, *, name: str | None = None) -> Polyline:
         No line cells, cells that do not form one chain, fewer than two
         points, or non-finite coordinates.
     """
+    file = check_file(path)
+    return run_isolated(_read_polyline, file, default_name(file, name), fail=_crashed(file))
+
+
+def _read_polyline(file: Path, name: str) -> Polyline:
+    """:func:`read_polyline` on a checked file, in the process that runs it."""
     from vtkmodules.util.numpy_support import vtk_to_numpy
 
-    file = check_file(path)
     dataset = _read_dataset(file)
     poly, point_ids = _polydata(dataset, file)
     if poly.GetNumberOfLines() == 0:

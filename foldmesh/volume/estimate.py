@@ -146,11 +146,15 @@ def physical_memory() -> int:
 
 
 def _surface_area(data, box: Box, *, extend: bool) -> float:
-    """Area of a surface inside the box: its data's, or for one extended to the walls its cross-section of the box."""
+    """Area of a surface inside the box: its data's there, or for one extended to the walls its cross-section."""
     if isinstance(data, TriSurface):
         v, f = data.vertices, data.faces
         return 0.5 * float(np.linalg.norm(np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]]), axis=1).sum())
     points = np.asarray(data.points, dtype=float)
+    inside = points[box.contains(points)]
+    points = inside if len(inside) >= 3 else points[:0]
+    if len(points) == 0:
+        return box.volume / float(box.extent.min()) if extend else 0.0  # no data inside: at most a cross-section
     centred = points - points.mean(axis=0)
     _, _, axes = np.linalg.svd(centred[:: max(1, len(points) // 20000)], full_matrices=False)
     uv = centred @ axes[:2].T
