@@ -3,6 +3,7 @@
 #   ./run.sh demo [foldmesh demo options]   mesh the embedded demo into out/demo/
 #   ./run.sh test [pytest options]          run the test suite
 #   ./run.sh bench                          run the benchmarks
+#   ./run.sh fuzz [--cases N]               run the fuzz campaign (outcomes per family)
 #   ./run.sh setup                          only set up
 set -euo pipefail
 cd "$(dirname "$0")"
@@ -75,5 +76,6 @@ case "$command" in
   demo)  setup; exec "$VENV/bin/foldmesh" demo -o out/demo "$@" ;;
   test)  setup; need_chromium; exec "$VENV/bin/python" -m pytest "$@" ;;
   bench) setup; exec "$VENV/bin/python" benchmarks/run.py "$@" ;;
-  *) echo "usage: ./run.sh {demo|test|bench|setup} [options]" >&2; exit 2 ;;
+  fuzz)  setup; exec nice -n 10 "$VENV/bin/python" benchmarks/fuzz.py "$@" ;;
+  *) echo "usage: ./run.sh {demo|test|bench|fuzz|setup} [options]" >&2; exit 2 ;;
 esac
