@@ -337,7 +337,7 @@ class _HeldWarnings(logging.Handler):
     def emit(self, record: logging.LogRecord) -> None:
         self.records.append(record)
 
-    def release(self) -> None:
+    def print_held(self) -> None:
         for record in self.records:
             print(self.format(record), file=sys.stderr)
         self.records.clear()
@@ -376,21 +376,27 @@ def main(argv: list[str] | None = None) -> int:
     _INTERRUPTS.install()
     args = build_parser().parse_args(argv)
     held = None
+    # Python warnings of the libraries (numpy casts on a garbled file, ...) go the same way as foldmesh's own.
+    loggers = [logging.getLogger("foldmesh"), logging.getLogger("py.warnings")]
+    logging.captureWarnings(True)
     if args.verbose:
         logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
     else:
         held = _HeldWarnings()
-        logging.getLogger("foldmesh").addHandler(held)
-        logging.getLogger("foldmesh").propagate = False
+        for logger in loggers:
+            logger.addHandler(held)
+            logger.propagate = False
     try:
         code = _handle(args, argv)
         if held is not None and code in (0, 1):
-            held.release()
+            held.print_held()
         return code
     finally:
+        logging.captureWarnings(False)
         if held is not None:
-            logging.getLogger("foldmesh").removeHandler(held)
-            logging.getLogger("foldmesh").propagate = True
+            for logger in loggers:
+                logger.removeHandler(held)
+                logger.propagate = True
 
 
 def _handle(args, argv) -> int:
