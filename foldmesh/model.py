@@ -476,7 +476,6 @@ class Model:
             raise ModelError(f"{label}: mesher = \"tetwild\" cannot keep [[well]] {self.wells[0].name!r} as mesh "
                              'edges (fTetWild moves input vertices); use mesher = "tetgen", or remove the wells')
         if self.domain is not None:
-            _check_lengths(self)
             for unit in self.units:
                 outside = [list(p) for p in unit.seeds if not self.domain.contains(np.array([p]))[0]]
                 if outside:
@@ -485,16 +484,18 @@ class Model:
                                      "compartment it names")
 
     def require_domain(self) -> Box:
-        """The domain box, which meshing needs.
+        """The domain box, which meshing needs, after checking that the refine lengths fit in it.
 
         Raises
         ------
         ModelError
-            The model has no ``[domain] box``.
+            The model has no ``[domain] box``, or a refine length (global, a
+            surface's or a well's) is longer than the box's longest side.
         """
         if self.domain is None:
             raise ModelError(f"model {self.name!r} has no [domain] box; give `box = [xmin, ymin, zmin, xmax, ymax, "
                              "zmax]` (models closed by their own boundary surfaces are not supported yet)")
+        _check_lengths(self)
         return self.domain
 
     def refine_length(self, surface: SurfaceSpec) -> float:

@@ -47,11 +47,11 @@ def test_relative_sources_resolve_against_the_model_file(base):
 
 
 def test_defaults_and_overrides(base):
-    doc = _doc(mesh={"refine_length": 10, "min_angle": 20}, model={"name": "m"})
-    doc["surface"][0]["refine_length"] = 5.0
+    doc = _doc(mesh={"refine_length": 1, "min_angle": 20}, model={"name": "m"})
+    doc["surface"][0]["refine_length"] = 0.5
     model = model_from_dict(doc, base=base)
-    assert model.mesh.refine_length == 10.0 and isinstance(model.mesh.refine_length, float)
-    assert model.refine_length(model.surfaces[0]) == 5.0
+    assert model.mesh.refine_length == 1.0 and isinstance(model.mesh.refine_length, float)
+    assert model.refine_length(model.surfaces[0]) == 0.5
     assert model.domain.volume == 1.0
 
 
@@ -315,7 +315,9 @@ def test_a_model_without_domain_is_refused_only_when_meshed():
     model = _model(domain=None)
     with pytest.raises(ModelError, match=r"model 'm' has no \[domain\] box; give `box = "):
         model.require_domain()
-    assert _model().require_domain() is BOX
+    assert _model(mesh=MeshOptions(refine_length=0.1)).require_domain() is BOX
+    with pytest.raises(ModelError, match=r"\[mesh\] refine_length = 50 is longer than the domain box"):
+        _model().require_domain()  # the default 50 in a unit box: refused when meshed, not when built
 
 
 def test_export_formats_are_checked_in_one_place():

@@ -90,5 +90,6 @@ def test_refine_lengths_longer_than_the_domain_are_refused(where):
     surface = SurfaceSpec("h", data=cloud, refine_length=5000.0 if where == "surface" else None)
     wells = (WellSpec("w", data=[[0, 0, 0], [0, 0, -1]], refine_length=1e9),) if where == "well" else ()
     mesh = MeshOptions(refine_length=1e4 if where == "mesh" else 100.0)
+    model = Model("m", (surface,), Box((0, 0, -1000), (2000, 1500, 0)), mesh, wells=wells)  # may be inspected
     with pytest.raises(ModelError, match=r"is longer than the domain box \(its longest side is 2000\)"):
-        Model("m", (surface,), Box((0, 0, -1000), (2000, 1500, 0)), mesh, wells=wells)
+        model.require_domain()  # but not meshed: mesh() starts with this
