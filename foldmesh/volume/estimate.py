@@ -32,6 +32,9 @@ TRIANGLE_FACTOR = 2.0
 TET_FACTOR = 2.5
 #: Tetrahedra per surface triangle: the layer TetGen grades away from a finely meshed surface (fracture demo).
 TETS_PER_TRIANGLE = 6.0
+#: Tetrahedra per well node: a node is a fixed vertex with a segment on each side, which TetGen surrounds with a
+#: shell of small tetrahedra whatever max_volume asks (97 measured: a 1 km well at 0.5 m in a 2 x 1.5 x 1 km box).
+TETS_PER_WELL_NODE = 120.0
 #: Triangles of the grid working meshes (spacing half a refine length, reaching past the walls) per final triangle.
 WORKING_FACTOR = 4.0
 #: Peak memory (bytes) per tetrahedron: TetGen's own structures, the arrays copied back, regions and quality
@@ -108,6 +111,7 @@ def estimate_size(model: Model, data, wells=(), *, box: Box | None = None) -> Si
         points = well.points if isinstance(well, Polyline) else np.asarray(well, dtype=float)
         length = float(np.linalg.norm(np.diff(points, axis=0), axis=1).sum())
         nodes += len(points) + length / (spec.refine_length or model.mesh.refine_length)
+    tets += TETS_PER_WELL_NODE * nodes
     memory = BASE_BYTES + BYTES_PER_TET * tets + BYTES_PER_TRIANGLE * WORKING_FACTOR * triangles
     return SizeEstimate(_int(triangles), _int(tets), _int(nodes), _int(memory), model.mesh.max_elements)
 
