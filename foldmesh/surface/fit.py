@@ -12,6 +12,7 @@ from __future__ import annotations
 import logging
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from foldmesh import boundary, unfold
 from foldmesh.datatypes import PointCloud, TriSurface
@@ -31,6 +32,8 @@ log = logging.getLogger(__name__)
 
 #: A horizon whose data lie this much on one side of a wall-to-wall fault is a patch of one fault block.
 FAULT_BLOCK_SHARE = 0.98
+#: Nearest data points that must lie on a domain face with a point for it to be inside a contact area.
+FACE_NEIGHBOURS = 8
 #: Points of a surface's data that decide which side of a fault it lies on (a sample is enough).
 SIDE_SAMPLE = 2000
 
@@ -87,9 +90,11 @@ def check_face_contact(name: str, points: np.ndarray, box: Box, *, length: float
     two coincident sheets cannot be meshed (their intersection lines coincide
     with the face's).  Touching a face along a line or at a point (a crest on
     the top face) is allowed.  Points within :data:`~foldmesh.tol.FACE_CONTACT`
-    of the domain's diagonal of a face count as on it; their extent on the
-    face above :data:`~foldmesh.tol.FACE_CONTACT_AREA` squared refine lengths
-    makes an area.
+    of the domain's diagonal of a face count as on it; those whose
+    :data:`FACE_NEIGHBOURS` nearest data points all lie on it too are inside
+    the contact (a curve of data on the face has none), and their extent on
+    the face above :data:`~foldmesh.tol.FACE_CONTACT_AREA` squared refine
+    lengths makes an area.
 
     Raises
     ------
@@ -105,7 +110,13 @@ def check_face_contact(name: str, points: np.ndarray, box: Box, *, length: float
         on = np.abs(points[:, axis] - level) <= reach
         if on.sum() < 3:
             continue
-        across = np.delete(points[on], axis, axis=1)
+        # On the face over an area, a point's neighbours on the surface are on the face too; a surface that
+        # crosses the face with data sampled on it (a curve there) or touches it at a crest has neighbours off it.
+        _, near = cKDTree(points).query(points[on], k=min(FACE_NEIGHBOURS + 1, len(points)))
+        inner = np.flatnonzero(on)[on[near].all(axis=1)]
+        if len(inner) < 3:
+            continue
+        across = np.delete(points[inner], axis, axis=1)
         try:
             area = abs(boundary.loop_area(across[boundary.convex_loop(across)]))
         except SurfaceError:  # the points on the face are collinear or coincide: a line or a point, no area

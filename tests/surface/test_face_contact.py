@@ -47,3 +47,12 @@ def test_a_dome_touching_the_top_along_its_crest_is_allowed():
     points = np.vstack([np.column_stack([xy, z]), [[1000.0, 750.0, 1000.0]]])
     check_face_contact("dome", points, BOX, length=100.0, origin=np.zeros(3), tol=TOL)
     assert np.sum(np.abs(points[:, 2] - 1000.0) <= 1e-4 * BOX.diagonal) >= 1
+
+
+def test_a_surface_crossing_a_face_with_data_sampled_on_it_is_not_on_it():
+    # A recumbent fold's data reach the wall y = 0 exactly: a folded curve on the face, not an area.
+    rng = np.random.default_rng(3)
+    t, y = rng.random(3000) * 2 * np.pi, rng.random(3000) * 1500
+    y[:200] = 0.0
+    points = np.column_stack([1000 + 600 * np.cos(t), y, 500 + 300 * np.sin(t)])
+    check_face_contact("fold", points, BOX, length=100.0, origin=np.zeros(3), tol=TOL)
