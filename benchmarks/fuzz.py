@@ -438,6 +438,9 @@ def generate(count: int, seed: int = 0) -> list[Case]:
 
 def _limit_memory():
     resource.setrlimit(resource.RLIMIT_AS, (MEMORY_LIMIT, MEMORY_LIMIT))
+    # A campaign started in the background (nohup, `cmd &`) inherits an ignored SIGINT: give the case the
+    # disposition of a terminal's foreground job, so that the interrupt family really interrupts.
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
     os.nice(5)
 
 
@@ -490,6 +493,8 @@ def run_case(case: Case, root: Path, *, timeout: float = TIMEOUT) -> dict:
                 process.wait(timeout=delay)
             except subprocess.TimeoutExpired:
                 os.killpg(process.pid, sent) if sent == signal.SIGINT else process.send_signal(sent)
+            else:
+                sent = None  # it had finished before the signal was due
         _, err = process.communicate(timeout=timeout)
         code = process.returncode
     except subprocess.TimeoutExpired:
@@ -505,7 +510,7 @@ def run_case(case: Case, root: Path, *, timeout: float = TIMEOUT) -> dict:
         _, err2 = again.communicate(timeout=timeout)
         outcome = "interrupted" if again.returncode in (0, 2) and not _staging(folder) else "leftover"
     elif case.interrupt and code == 0:
-        outcome = "mesh"  # finished before the signal
+        outcome = "mesh" if sent is None else "traceback"  # finished before the signal, or ignored it
     seconds = time.perf_counter() - start
     result = {"family": case.family, "name": case.name, "outcome": outcome, "code": code, "seconds": seconds,
               "error": (err.strip().splitlines() or [""])[-1][:300]}
@@ -546,8 +551,9 @@ def main(argv=None) -> int:
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--root", type=Path, help="folder for the cases' files (kept for failures)")
     parser.add_argument("--json", type=Path, help="write every case's outcome here")
+    parser.add_argument("--family", action="append", choices=sorted(FAMILIES), help="run only these families")
     args = parser.parse_args(argv)
-    cases = generate(args.cases, args.seed)
+    cases = [c for c in generate(args.cases, args.seed) if not args.family or c.family in args.family]
     start = time.perf_counter()
 
     done = Counter()

@@ -117,6 +117,7 @@ def _run(model, args) -> int:
     check_output_folder(args.output)  # before minutes of meshing, not after
     with _Reporter(args.quiet) as reporter:
         result = mesh(model, progress=reporter)
+        _INTERRUPTS.check()  # an interrupt that a library swallowed still stops the run before it writes
         reporter("write", f"writing {args.output}")
         written = result.write(args.output, formats=model.export)
     if not args.quiet:
@@ -358,6 +359,11 @@ class _Interrupts:
         self.seen = True
         raise KeyboardInterrupt
 
+    def check(self) -> None:
+        """Raise KeyboardInterrupt if an interrupt arrived, even if the code it interrupted swallowed it."""
+        if self.seen:
+            raise KeyboardInterrupt
+
     def install(self) -> None:
         import signal
 
@@ -373,6 +379,7 @@ _INTERRUPTS = _Interrupts()
 
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; returns the exit code (see the module docstring)."""
+    _INTERRUPTS.seen = False
     _INTERRUPTS.install()
     args = build_parser().parse_args(argv)
     held = None
@@ -402,8 +409,13 @@ def main(argv: list[str] | None = None) -> int:
 def _handle(args, argv) -> int:
     """The subcommand's exit code, with every error turned into one line (see the module docstring)."""
     try:
-        return args.handler(args)
+        code = args.handler(args)
+        _INTERRUPTS.check()
+        return code
     except FoldmeshError as exc:
+        if _INTERRUPTS.seen:  # e.g. a forked child interrupted too, and its failure arrived first
+            print("foldmesh: interrupted", file=sys.stderr)
+            return EXIT_INTERRUPTED
         print(f"foldmesh: error: {exc}", file=sys.stderr)
         return EXIT_ERROR
     except KeyboardInterrupt:
