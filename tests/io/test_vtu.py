@@ -1,4 +1,5 @@
-"""VTU writers: cell types, cell arrays with their dtypes and the field data naming ids, read back by meshio and pyvista."""
+"""VTU writers: cell types, cell arrays with their dtypes and the field data naming ids, read back by meshio and
+pyvista."""
 
 from __future__ import annotations
 

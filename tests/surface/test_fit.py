@@ -1,4 +1,5 @@
-"""fit_surface: one model surface fitted to its data; fault_blocks and kept_side: which side of a fault a horizon keeps."""
+"""fit_surface: one model surface fitted to its data; fault_blocks and kept_side: which side of a fault a horizon
+keeps."""
 
 from __future__ import annotations
 
