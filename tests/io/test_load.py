@@ -140,7 +140,6 @@ def test_boundary_mesh_on_a_point_file_is_a_model_error(tmp_path):
 
 def test_data_points_of_a_cloud_and_of_a_mesh():
     vertices, faces = _patch()
-    assert data_points(TriSurface(vertices, faces)) is not None
     assert np.array_equal(data_points(TriSurface(vertices, faces)), vertices)
     assert np.array_equal(data_points(PointCloud(vertices)), vertices)
 
