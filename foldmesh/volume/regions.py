@@ -106,15 +106,21 @@ def assign_materials(
     next_id = max([u.material_id for u in units], default=-1) + 1
     warnings = []
     comp_material = {}
+    owned = {u.name for u in units}
     for comp in labels.tolist():
         if comp in owner:
             comp_material[comp] = owner[comp][1]
             continue
-        name = f"unit_{next_id} (bounded by {', '.join(neighbours.get(comp, []))})"
-        materials[next_id] = {"material_id": next_id, "name": name, "compartments": [comp], "seeded": False}
+        # The name becomes an Exodus block and a Gmsh physical name: a plain identifier. What bounds the
+        # compartment goes to summary.json as its description.
+        name = f"unit_{next_id}" if f"unit_{next_id}" not in owned else f"unit_{next_id}_unseeded"
+        description = f"bounded by {', '.join(neighbours.get(comp, [])) or 'nothing marked'}"
+        materials[next_id] = {"material_id": next_id, "name": name, "description": description,
+                              "compartments": [comp], "seeded": False}
         comp_material[comp] = next_id
         if units:
-            warnings.append(f"compartment {comp} is reached by no unit seed; it gets material {next_id}: {name}")
+            warnings.append(f"compartment {comp} is reached by no unit seed; it gets material {next_id} "
+                            f"({name}, {description})")
         next_id += 1
     keys = np.array(sorted(comp_material), dtype=np.int64)
     values = np.array([comp_material[k] for k in keys.tolist()], dtype=np.int64)

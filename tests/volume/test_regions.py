@@ -53,11 +53,20 @@ def test_an_unseeded_compartment_gets_a_fresh_id_named_after_its_neighbours_and_
                                                     neighbours={1: ["H1", "H2", "domain_xmin"]})
     assert _volumes(points, tets, ids) == pytest.approx({4: 0.3, 6: 0.25, 7: 0.45}, rel=1e-12)
     fresh = materials[-1]
-    assert fresh == {"material_id": 7, "name": "unit_7 (bounded by H1, H2, domain_xmin)", "compartments": [1],
-                     "seeded": False}
-    assert warnings == ["compartment 1 is reached by no unit seed; it gets material 7: "
-                        "unit_7 (bounded by H1, H2, domain_xmin)"]
+    # The name is a plain identifier (an Exodus block / Gmsh physical name); the neighbours are its description.
+    assert fresh == {"material_id": 7, "name": "unit_7", "description": "bounded by H1, H2, domain_xmin",
+                     "compartments": [1], "seeded": False}
+    assert warnings == ["compartment 1 is reached by no unit seed; it gets material 7 "
+                        "(unit_7, bounded by H1, H2, domain_xmin)"]
     assert warnings[0] in caplog.text  # logged, not printed
+
+
+def test_an_automatic_name_never_takes_a_units_name(layered):
+    points, tets, comps = layered
+    units = [UnitSpec("lower", 4, ((0.5, 0.5, 0.1),)), UnitSpec("unit_7", 6, ((0.5, 0.5, 0.9),))]
+    _, materials, _ = assign_materials(points, tets, comps, units, neighbours={})
+    assert [m["name"] for m in materials] == ["lower", "unit_7", "unit_7_unseeded"]
+    assert materials[-1]["description"] == "bounded by nothing marked"
 
 
 def test_without_units_every_compartment_gets_its_own_id_and_no_warning(layered):
@@ -184,6 +193,7 @@ def test_find_regions_assigns_materials_and_keeps_only_marked_faces(layered):
     assert np.all(regions.facet_markers > 0) and len(regions.faces) == np.count_nonzero(mesh.face_markers)
     assert np.array_equal(regions.face_tets, mesh.face_tets[mesh.face_markers > 0])
     assert _volumes(mesh.points, mesh.tets, regions.material_ids) == pytest.approx({3: 0.3, 5: 0.25, 6: 0.45})
-    assert regions.materials[-1]["name"] == "unit_6 (bounded by H1, H2)"
-    assert regions.warnings == ["compartment 11 is reached by no unit seed; it gets material 6: "
-                                "unit_6 (bounded by H1, H2)"]
+    assert regions.materials[-1]["name"] == "unit_6"
+    assert regions.materials[-1]["description"] == "bounded by H1, H2"
+    assert regions.warnings == ["compartment 11 is reached by no unit seed; it gets material 6 "
+                                "(unit_6, bounded by H1, H2)"]
