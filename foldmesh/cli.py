@@ -1,8 +1,10 @@
 """The ``foldmesh`` command line: ``mesh``, ``demo``, ``compare``, ``report``, ``extract`` and ``info``.
 
 Each subcommand has ``add_args(parser)`` and a handler; tests call
-:func:`main` with an argument list.  Every outcome is one line on stderr and
-an exit code, never a raw traceback:
+:func:`main` with an argument list.  Results (counts, tables, the paths
+written, the command that opens the report) go to stdout; progress, warnings
+and errors to stderr (``-q`` silences progress only).  Every failure is one
+line on stderr and an exit code, never a raw traceback:
 
 ====  ==========================================================================
 code  meaning
@@ -38,12 +40,14 @@ EXIT_ERROR, EXIT_INTERNAL, EXIT_INTERRUPTED = 2, 3, 130
 
 
 class _Reporter:
-    """Prints one line per stage with its duration (rich if available and a terminal)."""
+    """Progress on stderr, one line per stage with its duration (a spinner on a terminal); results on stdout."""
 
     def __init__(self, quiet: bool = False):
         from rich.console import Console
 
-        self.console = Console(stderr=True, highlight=False)
+        # soft_wrap: a long line is left to the terminal, never broken mid-phrase at a guessed width.
+        self.console = Console(stderr=True, highlight=False, soft_wrap=True)
+        self.out = Console(file=sys.stdout, highlight=False, soft_wrap=True)
         self.quiet = quiet
         self.current: tuple[str, float] | None = None
         self.status = None
@@ -111,31 +115,39 @@ def _run(model, args) -> int:
         result = mesh(model, progress=reporter)
         reporter("write", f"writing {args.output}")
         written = result.write(args.output, formats=model.export)
-    if not args.quiet:
-        _print_summary(reporter.console, result.summary, written)
+    _print_summary(reporter, result.summary, written, args.output)
     return 0
 
 
-def _print_summary(console, summary: dict, written) -> None:
+def _print_summary(reporter: _Reporter, summary: dict, written, outdir: Path) -> None:
+    """The run's results on stdout, its warnings on stderr; ends with the paths and how to see the report."""
     from rich.table import Table
 
+    out = reporter.out
     counts = summary["counts"]
-    console.print(f"[bold]{counts['tets']}[/] tetrahedra, {counts['points']} nodes, "
-                  f"{counts['compartments']} compartments, {counts['faces']} marked faces")
+    out.print(f"[bold]{counts['tets']}[/] tetrahedra, {counts['points']} nodes, "
+              f"{counts['compartments']} compartments, {counts['faces']} marked faces")
     table = Table(title="materials")
-    for column in ("id", "name", "tets", "volume"):
+    for column in ("id", "name", "tets", "volume (m³)"):
         table.add_column(column)
     for m in summary["materials"]:
         table.add_row(str(m["material_id"]), m["name"], str(m["tets"]), f"{m['volume']:.6g}")
-    console.print(table)
+    out.print(table)
     q = summary["quality"]
-    console.print(f"radius-edge ratio max {q['radius_edge_ratio']['max']:.3g}, min dihedral "
-                  f"{q['min_dihedral_deg']['min']:.3g} deg; stages: "
-                  + ", ".join(f"{k} {v:.2f}s" for k, v in summary["timings_s"].items()))
+    out.print(f"radius-edge ratio max {q['radius_edge_ratio']['max']:.3g}, min dihedral "
+              f"{q['min_dihedral_deg']['min']:.3g}°; stages: "
+              + ", ".join(f"{k} {v:.2f} s" for k, v in summary["timings_s"].items()))
     for w in summary["warnings"]:
-        console.print(f"[yellow]warning[/]: {w}")
+        reporter.console.print(f"[yellow]warning[/]: {w}")
+    _print_written(out, written, outdir)
+
+
+def _print_written(out, written, outdir: Path) -> None:
+    """The paths written, then the commands that show the mesh (one line each, never wrapped)."""
     for path in written:
-        console.print(f"wrote {path}")
+        out.print(f"wrote {path}", markup=False)
+    out.print(f"report: foldmesh report {outdir}   (or `foldmesh view {outdir}` to write and open it)",
+              markup=False)
 
 
 def add_mesh_args(parser: argparse.ArgumentParser) -> None:
@@ -203,7 +215,7 @@ def run_extract(args) -> int:
     from foldmesh.io.extract import extract_surface
 
     path, count = extract_surface(args.folder, args.surface, args.output)
-    print(f"wrote {count} triangles of {args.surface!r} to {path}", file=sys.stderr)
+    print(f"wrote {count} triangles of {args.surface!r} to {path}")
     return 0
 
 
@@ -236,13 +248,12 @@ def run_compare(args) -> int:
         comparison = compare(model, progress=reporter)
         written = write_comparison(comparison, args.output, progress=reporter)
     data = comparison.data
-    if not args.quiet:
-        console = reporter.console
-        for m in data["materials"]:
-            console.print(f"{m['name']:>16s}: TetGen {m['tetgen_volume']:.6g}  TetWild {m['tetwild_volume']:.6g}  "
-                          f"({100 * m['relative_difference']:+.4f} %)")
-        for path in written:
-            console.print(f"wrote {path}")
+    out = reporter.out
+    for m in data["materials"]:
+        out.print(f"{m['name']:>16s}: TetGen {m['tetgen_volume']:.6g} m³  TetWild {m['tetwild_volume']:.6g} m³  "
+                  f"({100 * m['relative_difference']:+.4f} %)", markup=False)
+    for path in written:
+        out.print(f"wrote {path}", markup=False)
     if not comparison.agree:
         print(f"foldmesh: per-material volumes of TetGen and TetWild differ by up to "
               f"{100 * data['max_relative_volume_difference']:.3g} % (more than {100 * VOLUME_TOLERANCE:g} %); "
@@ -262,8 +273,36 @@ def run_report(args) -> int:
 
     with _Reporter(args.quiet) as reporter:
         path = write_report(args.folder, progress=reporter)
-    if not args.quiet:
-        reporter.console.print(f"wrote {path}")
+    reporter.out.print(f"wrote {path}", markup=False)
+    return 0
+
+
+def add_view_args(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("folder", type=Path, help="output folder of `foldmesh mesh` or `foldmesh compare`")
+    parser.add_argument("-q", "--quiet", action="store_true", help="no progress output")
+    parser.add_argument("--no-open", action="store_true", help="only write report.html, do not open a browser")
+
+
+def run_view(args) -> int:
+    """Write ``report.html`` when it is missing or older than the mesh, then open it in the web browser."""
+    import webbrowser
+
+    from foldmesh.report import write_report
+
+    page = args.folder / "report.html"
+    sources = [args.folder / n for n in ("summary.json", "compare.json") if (args.folder / n).is_file()]
+    stale = not page.is_file() or any(p.stat().st_mtime > page.stat().st_mtime for p in sources)
+    if stale and not (args.folder / "compare.json").is_file():
+        with _Reporter(args.quiet) as reporter:
+            page = write_report(args.folder, progress=reporter)
+    elif not page.is_file():
+        raise InputError(f"{args.folder}: report.html not found; run foldmesh compare again to write it")
+    out = _Reporter(quiet=True).out
+    if args.no_open or not webbrowser.open(page.resolve().as_uri()):
+        out.print(f"open {page.resolve().as_uri()} in a web browser (it needs no server and no network)",
+                  markup=False)
+    else:
+        out.print(f"opened {page}", markup=False)
     return 0
 
 
@@ -272,6 +311,8 @@ COMMANDS = {
     "compare": (add_compare_args, run_compare, "mesh a model with TetGen and with TetWild and compare them "
                                                "(OUT/report.html, OUT/compare.json)"),
     "report": (add_report_args, run_report, "write OUT/report.html for the mesh in a `foldmesh mesh` output folder"),
+    "view": (add_view_args, run_view, "write OUT/report.html if needed and open it in the web browser "
+                                      "(the interactive 3D view works offline)"),
     "extract": (add_extract_args, run_extract, "write one surface's triangles of a meshed model as STL/OBJ/VTP"),
     "info": (add_info_args, run_info, "print what a data file holds: points, triangles, boundary loops, "
                                       "bounding box, planarity"),

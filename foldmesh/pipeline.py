@@ -52,6 +52,8 @@ class MeshResult:
         Well name -> (q,) mesh node ids along the well.
     well_segments : dict
         Well name -> (s, 2) mesh node ids of its segments.
+    export : tuple of str
+        The model's ``[export] formats``: what :meth:`write` writes unless told otherwise.
     """
 
     mesh: TetMesh
@@ -61,6 +63,7 @@ class MeshResult:
     summary: dict = field(default_factory=dict)
     well_nodes: dict = field(default_factory=dict)
     well_segments: dict = field(default_factory=dict)
+    export: tuple[str, ...] = ("vtu",)
 
     points = property(lambda self: self.mesh.points, doc="(n, 3) float")
     tets = property(lambda self: self.mesh.tets, doc="(m, 4) int")
@@ -69,15 +72,16 @@ class MeshResult:
     facet_markers = property(lambda self: self.mesh.facet_markers, doc="(k,) int")
     face_tets = property(lambda self: self.mesh.face_tets, doc="(k, 2) int: tets on both sides of each face (-1: none)")
 
-    def write(self, outdir, *, formats=("vtu",)) -> list:
+    def write(self, outdir, *, formats=None) -> list:
         """Write ``mesh.vtu``, ``surfaces.vtu``, ``summary.json`` and the ``formats`` into ``outdir`` atomically.
 
         ``formats``: any of :data:`foldmesh.model.EXPORT_FORMATS` (see
-        :func:`foldmesh.io.output.write_result`).
+        :func:`foldmesh.io.output.write_result`); default: the model's
+        ``[export] formats`` (:attr:`export`).  Returns the paths written.
         """
         from foldmesh.io.output import write_result
 
-        return write_result(self, outdir, formats=formats)
+        return write_result(self, outdir, formats=self.export if formats is None else formats)
 
 
 class _Timer:
@@ -149,10 +153,10 @@ def mesh(model: Model, *, progress: Progress | None = None, isolate: bool = True
         checks += ["wells_are_mesh_edges"] if assembled.well_ids else []
     summary = build_summary(model, fitted, sheets, sides, network, assembled, tetra, regions, volumes, quality,
                             checks, wells_report, timer.timings, tol)
-    return _result(tetra, regions, assembled, summary, origin)
+    return _result(tetra, regions, assembled, summary, origin, model.export)
 
 
-def _result(tetra, regions, assembled, summary: dict, origin: np.ndarray) -> MeshResult:
+def _result(tetra, regions, assembled, summary: dict, origin: np.ndarray, export: tuple[str, ...]) -> MeshResult:
     """The result in model coordinates, with every well's nodes and segments gathered over its chains."""
     chains: dict[str, list] = {}
     for name, ids in assembled.well_ids:
@@ -165,7 +169,8 @@ def _result(tetra, regions, assembled, summary: dict, origin: np.ndarray) -> Mes
         summary,
         well_nodes={name: np.concatenate(parts) for name, parts in chains.items()},
         well_segments={name: np.vstack([np.column_stack([p[:-1], p[1:]]) for p in parts])
-                       for name, parts in chains.items()})
+                       for name, parts in chains.items()},
+        export=tuple(export))
 
 
 # --- orchestration: TetGen vs TetWild ---

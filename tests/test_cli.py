@@ -248,14 +248,31 @@ def test_demo_files_carry_the_contract_arrays(demo_run):
 
 
 @pytest.mark.slow
-def test_progress_is_shown(tmp_path, capsys):
+def test_progress_goes_to_stderr_and_results_to_stdout(tmp_path, capsys, monkeypatch):
+    monkeypatch.setenv("COLUMNS", "50")  # narrower than the longest line: nothing may wrap mid-phrase
     model = _write_model(tmp_path)
-    code = main(["mesh", str(model), "-o", str(tmp_path / "out")])
-    err = capsys.readouterr().err
+    out_dir = tmp_path / "a_rather_long_output_folder_name_to_pass_fifty_columns"
+    code = main(["mesh", str(model), "-o", str(out_dir)])
+    out, err = capsys.readouterr()
     assert code == 0
     for stage in ("load", "intersect", "conform", "volume"):
-        assert f"{stage}:" in err
+        assert f"{stage}:" in err and f"{stage}:" not in out
     assert "done volume in" in err
+    lines = out.splitlines()
+    summary = json.loads((out_dir / "summary.json").read_text())
+    assert lines[0] == (f"{summary['counts']['tets']} tetrahedra, {summary['counts']['points']} nodes, "
+                        f"{summary['counts']['compartments']} compartments, {summary['counts']['faces']} marked faces")
+    wrote = [line.removeprefix("wrote ") for line in lines if line.startswith("wrote ")]
+    assert wrote == [str(out_dir / f) for f in summary["files"]]
+    assert lines[-1] == f"report: foldmesh report {out_dir}   (or `foldmesh view {out_dir}` to write and open it)"
+    assert any(line.startswith("radius-edge ratio max ") and line.endswith(" s") for line in lines)
+    # The model leaves the space above its horizon unseeded: that warning is on stderr, in one line.
+    warning = [line for line in err.splitlines() if line.startswith("warning: ")]
+    assert warning == [f"warning: {w}" for w in summary["warnings"]] and "unit_2, bounded by" in warning[0]
+    # -q silences the progress only: the results and the warning are still printed.
+    assert main(["mesh", str(model), "-o", str(out_dir), "-q"]) == 0
+    quiet_out, quiet_err = capsys.readouterr()
+    assert quiet_err.splitlines() == warning and quiet_out.splitlines()[-1] == lines[-1]
 
 
 @pytest.mark.slow
