@@ -50,6 +50,26 @@ need_chromium() {
   echo "(install it with 'sudo $install' to run it; under CI=true that test fails instead)." >&2
 }
 
+need_gmsh_libs() {
+  # The gmsh wheel (the Gmsh export test reads mesh.msh with it) links X11/GL libraries a server may lack.
+  local missing=""
+  for lib in libGLU.so.1 libXcursor.so.1 libXft.so.2 libXinerama.so.1 libfontconfig.so.1 libGL.so.1; do
+    ldconfig -p 2>/dev/null | grep -q "$lib" || missing=1
+  done
+  [ -z "$missing" ] && return
+  local install="apt-get install -y libglu1-mesa libxcursor1 libxft2 libxinerama1 libfontconfig1 libgl1"
+  if command -v apt-get >/dev/null; then
+    if [ "$(id -u)" = 0 ]; then
+      echo "installing the system libraries of the gmsh module (for the Gmsh export test) ..." >&2
+      (apt-get update -qq && DEBIAN_FRONTEND=noninteractive $install -qq) >&2 && return
+    elif command -v sudo >/dev/null && sudo -n true 2>/dev/null; then
+      (sudo apt-get update -qq && sudo DEBIAN_FRONTEND=noninteractive $install -qq) >&2 && return
+    fi
+  fi
+  echo "the gmsh module's system libraries could not be installed; the Gmsh read-back test will be skipped" >&2
+  echo "(install them with 'sudo $install'; under CI=true that test fails instead)." >&2
+}
+
 setup() {
   need_python
   need_libusb
@@ -73,7 +93,7 @@ command=${1:-help}
 case "$command" in
   setup) setup ;;
   demo)  setup; exec "$VENV/bin/foldmesh" demo -o out/demo "$@" ;;
-  test)  setup; need_chromium; exec "$VENV/bin/python" -m pytest "$@" ;;
+  test)  setup; need_chromium; need_gmsh_libs; exec "$VENV/bin/python" -m pytest "$@" ;;
   bench) setup; exec "$VENV/bin/python" benchmarks/run.py "$@" ;;
   *) echo "usage: ./run.sh {demo|test|bench|setup} [options]" >&2; exit 2 ;;
 esac

@@ -18,6 +18,12 @@ element is the tetrahedron below it (see :mod:`foldmesh.io.sides`); each
 triangle is wound as that tetrahedron's face, outward from it, as
 ``ExtractSurface`` does.  ``MaterialIDs`` (Int32) of the bulk element and
 ``FacetMarkers`` (Int32) are copied for convenience.
+
+Each well is a polyline mesh ``OUT/ogs/wells/<well>.vtu``: its segments as
+line cells, ``bulk_node_ids`` (point data, UInt64) for a nodal or line
+source term along the well, ``bulk_element_ids`` (cell data, UInt64: the
+lowest-numbered tetrahedron that has the segment as an edge) and
+``WellIDs`` (Int32, as in ``wells.vtu``).
 """
 
 from __future__ import annotations
@@ -27,9 +33,9 @@ from pathlib import Path
 
 import numpy as np
 
-from foldmesh.io.vtu import VTK_TRIANGLE, unstructured_grid
+from foldmesh.io.vtu import VTK_LINE, VTK_TRIANGLE, unstructured_grid
 
-__all__ = ["write_boundary_meshes", "safe_file_stem", "surface_file_stems"]
+__all__ = ["write_boundary_meshes", "write_well_meshes", "edge_elements", "safe_file_stem", "surface_file_stems"]
 
 _UNSAFE = re.compile(r"[^A-Za-z0-9_.+-]")
 
@@ -89,6 +95,65 @@ def write_boundary_meshes(directory, points: np.ndarray, material_ids: np.ndarra
         grid.cell_data["MaterialIDs"] = np.asarray(material_ids)[bulk].astype(np.int32)
         grid.cell_data["FacetMarkers"] = np.full(len(sel), marker, dtype=np.int32)
         path = directory / f"{stem}.vtu"
+        grid.save(str(path), binary=True)
+        written.append(path)
+    return written
+
+
+def edge_elements(tets: np.ndarray, edges: np.ndarray) -> np.ndarray:
+    """The lowest-numbered tetrahedron having each edge, -1 for an edge of none.
+
+    Parameters
+    ----------
+    tets : (m, 4) int
+    edges : (s, 2) int
+
+    Returns
+    -------
+    (s,) int64
+    """
+    tets = np.asarray(tets, dtype=np.int64)
+    edges = np.sort(np.asarray(edges, dtype=np.int64).reshape(-1, 2), axis=1)
+    pairs = np.array([(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)])
+    all_edges = np.sort(tets[:, pairs].reshape(-1, 2), axis=1)
+    owners = np.repeat(np.arange(len(tets), dtype=np.int64), len(pairs))
+    n = max(int(tets.max(initial=0)), int(edges.max(initial=0))) + 1
+    keys, wanted = all_edges[:, 0] * n + all_edges[:, 1], edges[:, 0] * n + edges[:, 1]
+    order = np.lexsort((owners, keys))  # by edge, lowest tetrahedron first
+    keys, owners = keys[order], owners[order]
+    at = np.minimum(np.searchsorted(keys, wanted), max(len(keys) - 1, 0))
+    found = (keys[at] == wanted) if len(keys) else np.zeros(len(wanted), dtype=bool)
+    return np.where(found, owners[at] if len(keys) else -1, -1)
+
+
+def write_well_meshes(directory, points: np.ndarray, tets: np.ndarray, wells: dict[str, np.ndarray]) -> list[Path]:
+    """Write one OpenGeoSys polyline mesh per well into ``directory`` (created if missing).
+
+    Parameters
+    ----------
+    directory : path-like
+    points : (n, 3) float
+        Nodes of the bulk mesh.
+    tets : (m, 4) int
+    wells : dict
+        Well name -> (s, 2) bulk node ids of its segments, in model order (``WellIDs`` 0, 1, ...).
+
+    Returns
+    -------
+    list of Path
+    """
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    stems = surface_file_stems(dict(enumerate(wells)))
+    written = []
+    for k, (name, segments) in enumerate(wells.items()):
+        segments = np.asarray(segments, dtype=np.int64).reshape(-1, 2)
+        bulk_nodes, local = np.unique(segments, return_inverse=True)
+        grid = unstructured_grid(points[bulk_nodes], local.reshape(-1, 2), VTK_LINE)
+        grid.point_data["bulk_node_ids"] = bulk_nodes.astype(np.uint64)
+        grid.cell_data["bulk_element_ids"] = edge_elements(tets, segments).astype(np.uint64)
+        grid.cell_data["WellIDs"] = np.full(len(segments), k, dtype=np.int32)
+        path = directory / f"{stems[k]}.vtu"
         grid.save(str(path), binary=True)
         written.append(path)
     return written

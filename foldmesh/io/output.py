@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from foldmesh.errors import InputError
-from foldmesh.io.ogs import surface_file_stems, write_boundary_meshes
+from foldmesh.io.ogs import surface_file_stems, write_boundary_meshes, write_well_meshes
 from foldmesh.io.vtu import write_mesh_vtu, write_surfaces_vtu, write_wells_vtu
 
 __all__ = ["write_result", "write_mesh_vtu", "write_surfaces_vtu", "write_wells_vtu", "EXPORTERS", "Export",
@@ -178,22 +178,25 @@ def export_exodus(job: Export, staging: Path) -> list[str]:
 
 
 def export_gmsh(job: Export, staging: Path) -> list[str]:
-    """``mesh.msh`` (Gmsh 4.1): physical groups per material (3D) and surface (2D)."""
+    """``mesh.msh`` (Gmsh 4.1): physical groups per material (3D), surface (2D) and well (1D)."""
     from foldmesh.io.gmsh import write_gmsh
 
     result = job.result
     faces = job.sides.nodes  # wound outward from the bulk tetrahedron
     write_gmsh(staging / "mesh.msh", result.points, result.tets, result.material_ids, job.material_names,
-               faces, result.facet_markers, result.surface_names)
+               faces, result.facet_markers, result.surface_names,
+               wells=getattr(result, "well_segments", None) or {})
     return ["mesh.msh"]
 
 
 def export_ogs(job: Export, staging: Path) -> list[str]:
-    """``ogs/<surface>.vtu``: OpenGeoSys boundary meshes with bulk node, element and face ids."""
+    """``ogs/<surface>.vtu``: boundary meshes with bulk node, element and face ids; ``ogs/wells/<well>.vtu``."""
     result = job.result
     paths = write_boundary_meshes(staging / "ogs", result.points, result.material_ids, result.facet_markers,
                                   job.sides, result.surface_names)
-    return [f"ogs/{p.name}" for p in paths]
+    wells = getattr(result, "well_segments", None) or {}
+    well_paths = write_well_meshes(staging / "ogs" / "wells", result.points, result.tets, wells) if wells else []
+    return [f"ogs/{p.name}" for p in paths] + [f"ogs/wells/{p.name}" for p in well_paths]
 
 
 def _export_triangles(extension: str):

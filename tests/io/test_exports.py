@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import os
+import re
 import shutil
 import subprocess
 import sys
@@ -238,7 +240,108 @@ def test_gmsh_reads_back_with_the_same_cell_counts_per_physical_group(exported):
     assert _keys(tris) == _keys(result.faces) and len(tris) == len(result.faces)
 
 
+@pytest.mark.slow
+def test_gmsh_module_reads_one_1d_physical_group_per_well(fractures):
+    """The file read by Gmsh itself: one 1D physical group per well, holding exactly its segments."""
+    try:
+        import gmsh
+    except (ImportError, OSError) as exc:  # the wheel links system GL/X libraries (./run.sh installs them)
+        if os.environ.get("CI"):
+            pytest.fail(f"the gmsh module cannot be imported ({exc}); ./run.sh test installs its system libraries")
+        pytest.skip(f"the gmsh Python module cannot be imported: {exc}")
+    out, result = fractures
+    gmsh.initialize(["-noenv"], readConfigFiles=False)
+    try:
+        gmsh.option.setNumber("General.Terminal", 0)
+        gmsh.open(str(out / "mesh.msh"))
+        lines = {}
+        for dim, tag in gmsh.model.getPhysicalGroups(1):
+            name = gmsh.model.getPhysicalName(dim, tag)
+            segments = []
+            for entity in gmsh.model.getEntitiesForPhysicalGroup(dim, tag):
+                types, _, nodes = gmsh.model.mesh.getElements(dim, entity)
+                assert list(types) == [1]  # 2-node lines
+                segments.append(np.asarray(nodes[0], dtype=np.int64).reshape(-1, 2) - 1)
+            lines[name] = (tag, np.vstack(segments))
+        volumes = {gmsh.model.getPhysicalName(*g) for g in gmsh.model.getPhysicalGroups(3)}
+        surfaces = {gmsh.model.getPhysicalName(*g) for g in gmsh.model.getPhysicalGroups(2)}
+        _, coords, _ = gmsh.model.mesh.getNodes()
+    finally:
+        gmsh.finalize()
+    assert list(lines) == list(result.well_segments) and len(lines) >= 1
+    for k, (name, segments) in enumerate(result.well_segments.items(), start=1):
+        tag, read = lines[name]
+        assert tag == k and np.array_equal(read, segments), name
+    assert volumes == {m["name"] for m in result.materials} and surfaces == set(result.surface_names.values())
+    assert np.array_equal(coords.reshape(-1, 3), result.points)
+
+
 # --- OpenGeoSys -------------------------------------------------------------------------------------
+
+
+@pytest.mark.slow
+def test_ogs_well_is_a_polyline_mesh_with_bulk_ids(fractures, tmp_path):
+    out, result = fractures
+    for k, (name, segments) in enumerate(result.well_segments.items()):
+        grid = pv.read(str(out / "ogs" / "wells" / f"{name}.vtu"))
+        nodes = grid.point_data["bulk_node_ids"]
+        assert nodes.dtype == np.uint64 and grid.cell_data["bulk_element_ids"].dtype == np.uint64
+        nodes = nodes.astype(np.int64)
+        assert np.array_equal(grid.points, result.points[nodes])
+        lines = nodes[grid.cells.reshape(-1, 3)[:, 1:]]
+        assert np.array_equal(lines, segments)
+        assert np.all(grid.cell_data["WellIDs"] == k)
+        # Each segment is an edge of its bulk tetrahedron.
+        tets = result.tets[grid.cell_data["bulk_element_ids"].astype(np.int64)]
+        assert np.all((tets == lines[:, :1]).any(axis=1) & (tets == lines[:, 1:]).any(axis=1))
+        # OGS's own identifySubdomains finds the same bulk nodes by coordinates.
+        run = subprocess.run([_tool("identifySubdomains"), "-m", str(out / "mesh.vtu"), "-o", str(tmp_path / "id_"),
+                              "-s", "1e-6", "--", str(out / "ogs" / "wells" / f"{name}.vtu")],
+                             capture_output=True, text=True, timeout=120)
+        assert run.returncode == 0, run.stdout + run.stderr
+        theirs = pv.read(str(tmp_path / f"id_{name}.vtu"))
+        assert np.array_equal(theirs.point_data["bulk_node_ids"].astype(np.int64), nodes)
+
+
+def _check_mesh(path) -> tuple[str, int]:
+    """checkMesh's log of one file and the number of elements it flags for their node order."""
+    run = subprocess.run([_tool("checkMesh"), "-v", str(path)], capture_output=True, text=True, timeout=120)
+    log = run.stdout + run.stderr
+    assert run.returncode == 0, log
+    found = re.search(r"(\d+) elements found with wrong node order", log)
+    return log, int(found.group(1)) if found else 0
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("which", ["demo", "fracture_well"])
+def test_check_mesh_on_every_file_of_the_ogs_bundle(exported, fractures, which):
+    """Every file: no unused nodes, zero volumes, non-planar or non-convex elements, no holes.
+
+    The one thing checkMesh flags is the node order of triangles whose normal
+    does not point up: for a 2D element OGS's ``FaceRule::testElementNodeOrder``
+    is "normal z > 0", which a vertical wall (z exactly 0) fails in both
+    windings and the domain's bottom (wound outward from its tetrahedron,
+    as ``ExtractSurface`` writes it and as surface-flux output needs) fails
+    always; OGS's own ``ExtractSurface`` output is flagged the same way.
+    """
+    out = exported[0] if which == "demo" else fractures[0]
+    files = [out / "mesh.vtu", *sorted((out / "ogs").rglob("*.vtu"))]
+    assert len(files) >= 11 and (which == "demo" or any("wells" in p.parts for p in files))
+    for path in files:
+        log, flagged = _check_mesh(path)
+        for fact in ("Found 0 potentially collapsible nodes", "No elements found with zero volume",
+                     "No elements found with non coplanar nodes", "No elements found with non-convex geometry",
+                     "No holes found within the mesh"):
+            assert fact in log, (path, log)
+        grid = pv.read(str(path))
+        if grid.cells_dict.keys() == {pv.CellType.TRIANGLE}:
+            assert flagged == int(np.count_nonzero(_normals(grid)[:, 2] <= 0)), path
+        else:  # tetrahedra, well lines
+            assert flagged == 0 and "No errors found" in log, (path, log)
+    # The horizons, the fault and the top are clean.
+    for name in ("H1", "F1", "domain_zmax") if which == "demo" else ("Top_reservoir", "domain_zmax"):
+        assert "No errors found" in _check_mesh(out / "ogs" / f"{name}.vtu")[0], name
+
 
 
 def _boundary(out, name):
