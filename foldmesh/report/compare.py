@@ -23,8 +23,12 @@ from foldmesh.datatypes import TetMesh
 from foldmesh.geometry.quality import tet_volumes
 from foldmesh.io.output import move_into_place, staging_folder, write_json
 from foldmesh.report import html
+from foldmesh.report.bounds import quality_bounds
 from foldmesh.report.facts import METRICS, boundary_distance, histogram_edges, mesh_facts, quality_arrays
-from foldmesh.report.sections import histogram_section, quality_section, render_all, views_section
+from foldmesh.report.misfit import read_clouds, surface_misfit
+from foldmesh.report.sections import (UNIT_NOTE, bounds_section, colors_of, histogram_section, misfit_section,
+                                      quality_section, render_all, views_section)
+from foldmesh.report.single import MeshFolder, interactive_views
 from foldmesh.tol import Tolerance
 from foldmesh.volume.regions import locate_points
 
@@ -123,6 +127,14 @@ def _mesher_facts(result, quality, edges, plc, run_time: float, tol: Tolerance) 
     facts["run_time_s"] = round(run_time, 4)
     for key in ("timings_s", "checks", "warnings"):
         facts[key] = result.summary[key]
+    clouds, missing = read_clouds(result.summary, result.surface_names)
+    box = (result.summary.get("model", {}).get("domain") or {}).get("box")
+    misfit = surface_misfit(result.mesh, clouds, box)
+    facts["misfit"] = {str(m): {k: v for k, v in f.items() if k != "distances"} for m, f in misfit.items()}
+    facts["misfit_missing"] = missing
+    facts["quality_bounds"] = quality_bounds(result.summary.get("model", {}).get("mesh", {}), result.mesh, quality,
+                                             tet_volumes(result.mesh.points, result.mesh.tets),
+                                             result.summary.get("quality", {}).get("bounds_met"))
     return facts
 
 
@@ -159,6 +171,7 @@ def _material_rows(tg: dict, tw: dict, match: dict[int, int]) -> list[dict]:
                      "tetwild_tets": int(sum(w["tets"] for w in mine)),
                      "tetwild_material_ids": [w["material_id"] for w in mine], "matched": len(mine) == 1,
                      "relative_difference": (volume - m["volume"]) / m["volume"] if m["volume"] else float("nan")})
+        rows[-1]["agree"] = bool(rows[-1]["matched"] and abs(rows[-1]["relative_difference"]) <= VOLUME_TOLERANCE)
     return rows
 
 
@@ -170,6 +183,7 @@ def _surface_rows(tg: dict, tw: dict) -> list[dict]:
         rows.append({"marker": s["marker"], "name": s["name"], "tetgen_area": s["area"], "tetwild_area": area["area"],
                      "tetgen_triangles": s["triangles"], "tetwild_triangles": area["triangles"],
                      "relative_difference": (area["area"] - s["area"]) / s["area"] if s["area"] else float("nan")})
+        rows[-1]["agree"] = bool(abs(rows[-1]["relative_difference"]) <= VOLUME_TOLERANCE)
     return rows
 
 
@@ -189,9 +203,13 @@ def write_comparison(comparison: Comparison, outdir, *, progress=None) -> list[P
     if progress:
         progress("render", "rendering views of both meshes (off-screen)")
     views = render_all(comparison.meshes, comparison.quality)
+    found = {COMPARED[k]: MeshFolder(r.mesh, {m["material_id"]: m["name"] for m in r.materials}, r.surface_names,
+                                     r.summary) for k, r in comparison.results.items()}
+    clouds = read_clouds(comparison.results["tetgen"].summary, comparison.results["tetgen"].surface_names)[0]
+    scene = interactive_views(found, comparison.quality, {label: clouds for label in found})
     if progress:
         progress("write", f"writing {outdir}")
-    page = comparison_page(comparison, views)
+    page = comparison_page(comparison, views, scene)
     with staging_folder(outdir) as staging:
         for key, result in comparison.results.items():
             result.write(staging / key)
@@ -200,8 +218,8 @@ def write_comparison(comparison: Comparison, outdir, *, progress=None) -> list[P
         return move_into_place(staging, outdir, [*comparison.results, "compare.json", "report.html"])
 
 
-def comparison_page(comparison: Comparison, views: dict) -> str:
-    """The HTML page of a comparison."""
+def comparison_page(comparison: Comparison, views: dict, scene: str = "") -> str:
+    """The HTML page of a comparison (``scene``: the interactive section, if made)."""
     data = comparison.data
     tg, tw = data["meshers"]["tetgen"], data["meshers"]["tetwild"]
     agree = data["volumes_agree"]
@@ -211,41 +229,72 @@ def comparison_page(comparison: Comparison, views: dict) -> str:
                f"Both meshers got the same PLC: {'yes' if data['plc']['identical'] else 'NO'} "
                f"({data['plc']['triangles']} triangles, {data['plc']['vertices']} vertices)."
                + (f" TetWild meshed the model without its wells ({', '.join(data['tetwild_without_wells'])})."
-                  if data["tetwild_without_wells"] else ""))
+                  if data["tetwild_without_wells"] else "") + " " + UNIT_NOTE)
     status = html.table(["check", "result"], [["volumes agree", "pass" if agree else "fail"]],
-                        classes=[["text", "pass" if agree else "fail"]])
+                        classes=[["text", "pass" if agree else "fail"]], caption="The comparison's verdict")
+    return html.page(f"TetGen vs TetWild: {data['model']['name']}", _meta(data), [
+        html.section("Verdict", status, note=verdict), _overview(data), scene, *_side_by_side(comparison),
+        misfit_section({"TetGen": _misfit(tg), "TetWild": _misfit(tw)}, comparison.results["tetgen"].surface_names,
+                       colors_of(comparison.meshes)[1], tg["misfit_missing"]),
+        bounds_section({"TetGen": tg["quality_bounds"], "TetWild": tw["quality_bounds"]}),
+        quality_section({"TetGen": tg, "TetWild": tw}), histogram_section({"TetGen": tg, "TetWild": tw}),
+        views_section(views, comparison.meshes, {m["material_id"]: m["name"] for m in data["materials"]},
+                      comparison.results["tetgen"].surface_names)])
+
+
+def _meta(data: dict) -> str:
+    return (f"foldmesh {data['foldmesh_version']} · {data['created']} · refine length "
+            f"{data['model']['mesh']['refine_length']:g} m")
+
+
+def _misfit(facts: dict) -> dict[int, dict]:
+    return {int(m): f for m, f in facts["misfit"].items()}
+
+
+def _overview(data: dict) -> str:
+    tg, tw = data["meshers"]["tetgen"], data["meshers"]["tetwild"]
     rows = [
-        ["nodes", tg["counts"]["points"], tw["counts"]["points"]],
-        ["tetrahedra", tg["counts"]["tets"], tw["counts"]["tets"]],
-        ["marked faces", tg["counts"]["faces"], tw["counts"]["faces"]],
-        ["compartments", tg["counts"]["compartments"], tw["counts"]["compartments"]],
-        ["total volume", tg["total_volume"], tw["total_volume"]],
+        ["nodes (count)", tg["counts"]["points"], tw["counts"]["points"]],
+        ["tetrahedra (count)", tg["counts"]["tets"], tw["counts"]["tets"]],
+        ["marked faces (count)", tg["counts"]["faces"], tw["counts"]["faces"]],
+        ["compartments (count)", tg["counts"]["compartments"], tw["counts"]["compartments"]],
+        ["total volume (m³)", tg["total_volume"], tw["total_volume"]],
         ["run time (s)", tg["run_time_s"], tw["run_time_s"]],
         ["volume stage (s)", tg["timings_s"].get("volume", float("nan")), tw["timings_s"].get("volume", float("nan"))],
-        ["Hausdorff distance to PLC", tg["boundary_distance"]["hausdorff"], tw["boundary_distance"]["hausdorff"]],
-        ["mean distance to PLC", tg["boundary_distance"]["mean"], tw["boundary_distance"]["mean"]],
+        ["Hausdorff distance to PLC (m)", tg["boundary_distance"]["hausdorff"], tw["boundary_distance"]["hausdorff"]],
+        ["mean distance to PLC (m)", tg["boundary_distance"]["mean"], tw["boundary_distance"]["mean"]],
     ]
-    overview = html.section("Overview", html.table(["", "TetGen", "TetWild"], rows),
-                            note=f"TetWild's envelope: {data['tolerance']['tetwild_envelope']:.4g} "
-                                 f"({data['tolerance']['tetwild_envelope_relative']:g} of the domain diagonal). "
-                                 "Distances are two-sided between each mesh's marked faces and the PLC, sampled at "
-                                 "vertices, edge midpoints and centroids; the mean is area-weighted.")
+    return html.section("Overview", html.table(["quantity (unit)", "TetGen", "TetWild"], rows,
+                                               caption="Both meshes at a glance; each row names its unit"),
+                        note=f"TetWild's envelope: {data['tolerance']['tetwild_envelope']:.4g} m "
+                             f"({data['tolerance']['tetwild_envelope_relative']:g} of the domain diagonal). "
+                             "Distances are two-sided between each mesh's marked faces and the PLC, sampled at "
+                             "vertices, edge midpoints and centroids; the mean is area-weighted.")
+
+
+def _side_by_side(comparison: Comparison) -> list[str]:
+    """Per unit and per surface: both meshers' values, their difference and a verdict."""
+    data = comparison.data
+    mats_colors, surf_colors = colors_of(comparison.meshes)
+    limit = f"within {100 * VOLUME_TOLERANCE:g} %"
     mat_rows, mat_classes = [], []
     for m in data["materials"]:
-        ok = abs(m["relative_difference"]) <= VOLUME_TOLERANCE and m["matched"]
-        mat_rows.append([m["name"], m["material_id"], m["tetgen_volume"], m["tetwild_volume"],
-                         f"{100 * m['relative_difference']:+.4f}", m["tetgen_tets"], m["tetwild_tets"]])
-        mat_classes.append(["text", "", "", "", "pass" if ok else "fail", "", ""])
-    materials = html.section("Materials", html.table(["material", "id", "TetGen volume", "TetWild volume",
-                                                      "difference (%)", "TetGen tets", "TetWild tets"],
-                                                     mat_rows, classes=mat_classes))
-    surf_rows = [[s["name"], s["marker"], s["tetgen_area"], s["tetwild_area"], f"{100 * s['relative_difference']:+.4f}",
-                  s["tetgen_triangles"], s["tetwild_triangles"]] for s in data["surfaces"]]
-    surfaces = html.section("Surfaces", html.table(["surface", "marker", "TetGen area", "TetWild area",
-                                                    "difference (%)", "TetGen faces", "TetWild faces"], surf_rows))
-    facts = {"TetGen": tg, "TetWild": tw}
-    meta = (f"foldmesh {data['foldmesh_version']} · {data['created']} · refine length "
-            f"{data['model']['mesh']['refine_length']:g}")
-    return html.page(f"TetGen vs TetWild: {data['model']['name']}", meta, [
-        html.section("Verdict", status, note=verdict), overview, materials, surfaces,
-        quality_section(facts), histogram_section(facts), views_section(views)])
+        mat_rows.append([m["name"], html.swatch(mats_colors.get(m["material_id"], "#888")), m["material_id"],
+                         m["tetgen_volume"], m["tetwild_volume"], f"{100 * m['relative_difference']:+.4f}",
+                         m["tetgen_tets"], m["tetwild_tets"], "agree" if m["agree"] else "DIFFER"])
+        mat_classes.append(["text", "", "", "", "", "", "", "", "pass" if m["agree"] else "fail"])
+    materials = html.section("Materials side by side", html.table(
+        ["material", "colour", "id (MaterialIDs)", "TetGen volume (m³)", "TetWild volume (m³)", "difference (%)",
+         "TetGen tets (count)", "TetWild tets (count)", f"verdict ({limit})"], mat_rows, classes=mat_classes,
+        caption="Per unit: volumes of both meshes and their relative difference (TetWild - TetGen) / TetGen"))
+    surf_rows, surf_classes = [], []
+    for s in data["surfaces"]:
+        surf_rows.append([s["name"], html.swatch(surf_colors.get(s["marker"], "#888")), s["marker"], s["tetgen_area"],
+                          s["tetwild_area"], f"{100 * s['relative_difference']:+.4f}", s["tetgen_triangles"],
+                          s["tetwild_triangles"], "agree" if s["agree"] else "DIFFER"])
+        surf_classes.append(["text", "", "", "", "", "", "", "", "pass" if s["agree"] else "fail"])
+    surfaces = html.section("Surfaces side by side", html.table(
+        ["surface", "colour", "marker (FacetMarkers)", "TetGen area (m²)", "TetWild area (m²)", "difference (%)",
+         "TetGen faces (count)", "TetWild faces (count)", f"verdict ({limit})"], surf_rows, classes=surf_classes,
+        caption="Per surface: areas of both meshes and their relative difference"))
+    return [materials, surfaces]

@@ -16,11 +16,11 @@ from foldmesh.plc.checks import triangle_areas
 
 __all__ = ["METRICS", "quality_arrays", "mesh_facts", "histogram", "histogram_edges", "boundary_distance"]
 
-# metric key -> (label, fixed histogram range or None, "larger is worse")
+# metric key -> (label with its unit, fixed histogram range or None, "larger is worse")
 METRICS = {
-    "radius_edge_ratio": ("radius-edge ratio R / L_min", None, True),
-    "min_dihedral_deg": ("minimum dihedral angle (deg)", (0.0, 72.0), False),
-    "aspect_ratio": ("aspect ratio L_max / (2 sqrt 6 r_in)", None, True),
+    "radius_edge_ratio": ("radius-edge ratio R / L_min (–)", None, True),
+    "min_dihedral_deg": ("minimum dihedral angle (°)", (0.0, 72.0), False),
+    "aspect_ratio": ("aspect ratio L_max / (2 sqrt 6 r_in) (–)", None, True),
 }
 
 

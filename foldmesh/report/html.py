@@ -8,7 +8,7 @@ from __future__ import annotations
 import base64
 import html
 
-__all__ = ["page", "table", "image", "section", "fmt"]
+__all__ = ["page", "table", "image", "section", "fmt", "Raw", "swatch", "legend"]
 
 _CSS = """
 body { font-family: system-ui, -apple-system, 'Segoe UI', sans-serif; margin: 2em auto; max-width: 1500px;
@@ -26,11 +26,23 @@ figcaption { font-size: 0.85em; color: #555; }
 .grid { display: flex; flex-wrap: wrap; gap: 1em; align-items: flex-start; }
 .grid figure { flex: 0 1 calc(50% - 0.5em); min-width: 320px; }
 .grid.wide figure { flex-basis: 100%; }
+caption { caption-side: top; text-align: left; color: #555; font-size: 0.9em; padding: 0.2em 0; }
+span.swatch { display: inline-block; width: 0.9em; height: 0.9em; border: 1px solid #555; margin-right: 0.35em;
+              vertical-align: -0.1em; }
+ul.legend { list-style: none; padding: 0; margin: 0.3em 0 0.8em; display: flex; flex-wrap: wrap; gap: 0.4em 1.4em;
+            font-size: 0.9em; }
+p.note { color: #555; font-size: 0.9em; }
 """
+
+
+class Raw(str):
+    """Text that is already HTML (a swatch, a link): table cells insert it as it is."""
 
 
 def fmt(value, digits: int = 6) -> str:
     """A number as text: integers exactly, floats with ``digits`` significant digits."""
+    if isinstance(value, Raw):
+        return str(value)
     if isinstance(value, bool) or value is None:
         return html.escape(str(value))
     if isinstance(value, int):
@@ -40,8 +52,13 @@ def fmt(value, digits: int = 6) -> str:
     return html.escape(str(value))
 
 
-def table(header: list[str], rows: list[list], *, classes: list[list[str]] | None = None) -> str:
-    """An HTML table; text cells left-aligned, numbers right-aligned, optional per-cell classes."""
+def table(header: list[str], rows: list[list], *, classes: list[list[str]] | None = None,
+          caption: str | None = None) -> str:
+    """An HTML table; text cells left-aligned, numbers right-aligned, optional per-cell classes.
+
+    Numeric columns name their unit in the header, e.g. ``"volume (m³)"``;
+    ``caption`` says what the table shows (its legend).
+    """
     def cell(tag, value, extra=""):
         kind = "text" if isinstance(value, str) and not extra else extra
         attr = f' class="{kind}"' if kind else ""
@@ -53,7 +70,19 @@ def table(header: list[str], rows: list[list], *, classes: list[list[str]] | Non
     for r, row in enumerate(rows):
         extra = classes[r] if classes else [""] * len(row)
         body.append("<tr>" + "".join(cell("td", v, e) for v, e in zip(row, extra)) + "</tr>")
-    return f"<table><thead><tr>{head}</tr></thead><tbody>{''.join(body)}</tbody></table>"
+    title = f"<caption>{html.escape(caption)}</caption>" if caption else ""
+    return f"<table>{title}<thead><tr>{head}</tr></thead><tbody>{''.join(body)}</tbody></table>"
+
+
+def swatch(color: str) -> Raw:
+    """A small square of ``color`` (the legend's key of a material or surface)."""
+    return Raw(f'<span class="swatch" style="background:{html.escape(color)}"></span>')
+
+
+def legend(items: list[tuple[str, str]], *, title: str = "Legend") -> str:
+    """Colour keys: (CSS colour, label) pairs as a list with swatches."""
+    entries = "".join(f"<li>{swatch(c)}{html.escape(label)}</li>" for c, label in items)
+    return f'<div class="legend"><strong>{html.escape(title)}</strong><ul class="legend">{entries}</ul></div>'
 
 
 def image(png: bytes, caption: str, *, alt: str | None = None) -> str:

@@ -17,7 +17,7 @@ import numpy as np
 from foldmesh.datatypes import TetMesh
 from foldmesh.io.vtu import VTK_TETRA, VTK_TRIANGLE, unstructured_grid
 
-__all__ = ["render_views", "VIEWS"]
+__all__ = ["render_views", "render_all_views", "VIEWS"]
 
 # view key -> caption
 VIEWS = {
@@ -61,6 +61,8 @@ def render_views(
     marker_range: tuple[int, int] | None = None,
     window_size: tuple[int, int] = (720, 520),
     worst_fraction: float = 0.005,
+    material_colors: dict[int, str] | None = None,
+    surface_colors: dict[int, str] | None = None,
 ) -> dict[str, bytes]:
     """Render the three :data:`VIEWS` of one mesh.
 
@@ -76,6 +78,8 @@ def render_views(
     window_size : (int, int)
     worst_fraction : float
         Share of the tetrahedra shown as worst (at least 10).
+    material_colors, surface_colors : dict, optional
+        Material id / facet marker -> colour (the page's legend); default: tab10 / Set2.
 
     Returns
     -------
@@ -95,14 +99,16 @@ def render_views(
     if marker_range is None:
         inner = facet_markers[internal]
         marker_range = (int(inner.min()), int(inner.max())) if len(inner) else (0, 1)
-    mat_style = {"scalars": "MaterialIDs", "cmap": "tab10", "clim": (ids[0] - 0.5, ids[1] + 0.5),
-                 "n_colors": max(ids[1] - ids[0] + 1, 2), "show_scalar_bar": False}
+    mat_style = {"scalars": "MaterialIDs", "cmap": _categorical(material_colors, ids, "tab10"),
+                 "clim": (ids[0] - 0.5, ids[1] + 0.5), "n_colors": max(ids[1] - ids[0] + 1, 2),
+                 "show_scalar_bar": False}
+    surf_cmap = _categorical(surface_colors, marker_range, "Set2")
     surf = unstructured_grid(local, faces[internal], VTK_TRIANGLE)
     surf.cell_data["FacetMarkers"] = np.asarray(facet_markers[internal], dtype=np.int32)
     count = min(len(tets), max(10, int(np.ceil(worst_fraction * len(tets)))))
     worst = np.argsort(min_dihedral, kind="stable")[:count]
     return {"exterior": _exterior(pv, grid, window_size, mat_style),
-            "clipped": _clipped(pv, grid, surf, window_size, mat_style, marker_range),
+            "clipped": _clipped(pv, grid, surf, window_size, mat_style, marker_range, surf_cmap),
             "worst": _worst(pv, grid, window_size, worst)}
 
 
@@ -124,7 +130,15 @@ def _exterior(pv, grid, window_size, mat_style: dict) -> bytes:
         return _png(plotter.screenshot(return_img=True))
 
 
-def _clipped(pv, grid, surf, window_size, mat_style: dict, marks: tuple[int, int]) -> bytes:
+def _categorical(colors: dict[int, str] | None, ids: tuple[int, int], default: str):
+    """A colour per integer in ``ids`` (inclusive) for pyvista's ``cmap``, or the named default map."""
+    if not colors:
+        return default
+    listed = [colors.get(i, "#cccccc") for i in range(ids[0], ids[1] + 1)]
+    return listed * 2 if len(listed) == 1 else listed
+
+
+def _clipped(pv, grid, surf, window_size, mat_style: dict, marks: tuple[int, int], cmap) -> bytes:
     bounds = grid.bounds
     cy = 0.5 * (bounds[2] + bounds[3])
     with _plotter(pv, window_size=(2 * window_size[0], window_size[1]), shape=(1, 2), border=False) as plotter:
@@ -134,7 +148,7 @@ def _clipped(pv, grid, surf, window_size, mat_style: dict, marks: tuple[int, int
         _finish(plotter, bounds)
         plotter.subplot(0, 1)
         if surf.n_cells:
-            plotter.add_mesh(surf, scalars="FacetMarkers", cmap="Set2", clim=(marks[0] - 0.5, marks[1] + 0.5),
+            plotter.add_mesh(surf, scalars="FacetMarkers", cmap=cmap, clim=(marks[0] - 0.5, marks[1] + 0.5),
                              n_colors=max(marks[1] - marks[0] + 1, 2), show_edges=True, edge_color="#555555",
                              line_width=0.3, show_scalar_bar=False)
         plotter.add_mesh(grid.outline(), color="black")
@@ -155,3 +169,16 @@ def _finish(plotter, bounds, elevation: float = 0.9) -> None:
     plotter.set_background("white")
     plotter.add_axes(color="black")
     _camera(plotter, bounds, elevation)
+
+
+def render_all_views(meshes: dict[str, TetMesh], quality: dict[str, dict[str, np.ndarray]], *,
+                     material_colors: dict[int, str], surface_colors: dict[int, str]) -> dict[str, dict[str, bytes]]:
+    """:func:`render_views` of every mesh with shared colours and ranges: label -> view -> PNG."""
+    ids = np.concatenate([m.material_ids for m in meshes.values()])
+    inner = np.concatenate([m.facet_markers[np.all(m.face_tets >= 0, axis=1)] for m in meshes.values()])
+    id_range = (int(ids.min()), int(ids.max()))
+    marker_range = (int(inner.min()), int(inner.max())) if len(inner) else None
+    return {name: render_views(m, min_dihedral=quality[name]["min_dihedral_deg"], id_range=id_range,
+                               marker_range=marker_range, material_colors=material_colors,
+                               surface_colors=surface_colors)
+            for name, m in meshes.items()}
