@@ -16,7 +16,7 @@ from helpers import UTM
 
 
 #: Fixtures of this file that run the pipeline (directly or through another one).
-MESHING_FIXTURES = frozenset({"demo", "demo_utm", "demo_written", "single_horizon"})
+MESHING_FIXTURES = frozenset({"demo", "demo_utm", "demo_written", "single_horizon", "compared"})
 
 
 def pytest_collection_modifyitems(config, items):

@@ -5,9 +5,7 @@ from __future__ import annotations
 import base64
 import io
 import json
-import os
 import re
-import shutil
 import subprocess
 from dataclasses import replace
 
@@ -20,19 +18,9 @@ from foldmesh.datatypes import Polyline
 from foldmesh.errors import ModelError
 from foldmesh.model import WellSpec
 from foldmesh.pipeline import mesh
+from helpers import chromium
 
-REFINE = 200.0  # coarse: TetWild takes ~8 s on the demo at this length, ~25 s at 100
-
-
-@pytest.fixture(scope="module")
-def compared(tmp_path_factory):
-    """The demo meshed by `foldmesh compare`: (output folder, compare.json, analytic truth)."""
-    root = tmp_path_factory.mktemp("compare")
-    model, truth = demo_model(refine_length=REFINE)
-    source = write_model(model, root / "model")
-    out = root / "out"
-    assert main(["compare", str(source), "-o", str(out), "-q"]) == 0
-    return out, json.loads((out / "compare.json").read_text()), truth
+REFINE = 200.0  # as the `compared` fixture (tests/report/conftest.py): coarse, TetWild takes ~8 s on the demo
 
 
 @pytest.mark.slow
@@ -111,7 +99,8 @@ def test_both_meshes_are_written_and_reportable(compared):
         assert summary["counts"]["tets"] == data["meshers"][key]["counts"]["tets"]
     assert main(["report", str(out / "tetwild"), "-q"]) == 0
     page = (out / "tetwild" / "report.html").read_text()
-    assert "tetwild" in page and page.count("<img") == 6 and "<table" in page
+    # Three quality histograms, the misfit histogram, three rendered views; the interactive view.
+    assert "tetwild" in page and page.count("<img") == 7 and "<table" in page and "view3d-0" in page
 
 
 def test_report_of_a_folder_without_a_mesh_is_an_error(tmp_path, capsys):
@@ -134,20 +123,11 @@ def test_tetwild_cannot_keep_wells(tmp_path, capsys):
 # --- the pages in a browser -----------------------------------------------------------------
 
 
-def _chromium():
-    found = shutil.which("chromium") or shutil.which("chromium-browser")
-    if found is None:
-        if os.environ.get("CI"):
-            pytest.fail("chromium is missing; ./run.sh test installs it (apt-get install chromium)")
-        pytest.skip("chromium is not installed (apt-get install chromium)")
-    return found
-
-
 def _browse(page, tmp_path, *args) -> subprocess.CompletedProcess:
     flags = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
              "--disable-background-networking", "--disable-component-update", "--disable-sync",
              f"--user-data-dir={tmp_path / 'profile'}", "--hide-scrollbars"]
-    return subprocess.run([_chromium(), *flags, *args, page.as_uri()], capture_output=True, text=True,
+    return subprocess.run([chromium(), *flags, *args, page.as_uri()], capture_output=True, text=True,
                           timeout=120)
 
 
@@ -161,9 +141,10 @@ def test_report_renders_in_headless_chromium(compared, tmp_path):
     dom = _browse(page, tmp_path, "--dump-dom").stdout
     assert dom.count("<table") >= 5 and "Basement" in dom and "TetWild" in dom
     sources = re.findall(r'<img src="([^"]+)"', dom)
-    assert len(sources) == 3 + 2 * 3  # three histograms, three views of each mesh
+    assert len(sources) == 3 + 1 + 2 * 3  # three quality histograms, the misfit histogram, three views of each mesh
     assert all(s.startswith("data:image/png;base64,") for s in sources)
-    assert not re.search(r'(src|href)="(https?:|//)', dom)
+    # No element refers to the network (the inlined plotly.js mentions URLs in its code, which loads none of them).
+    assert not re.search(r'(src|href)="(https?:|//)', re.sub(r"<script.*?</script>", "", dom, flags=re.DOTALL))
     for s in sources:
         picture = imread(io.BytesIO(base64.b64decode(s.split(",", 1)[1])), format="png")
         assert picture.shape[0] > 200 and picture[..., :3].std() > 0.05
