@@ -16,11 +16,12 @@ import importlib
 
 __version__ = "0.1.0"
 
-__all__ = ["__version__", "load_model", "mesh", "MeshResult", "Model", "FoldmeshError"]
+__all__ = ["__version__", "load_model", "mesh", "MeshResult", "Model", "PointCloud", "FoldmeshError"]
 
 _LAZY = {
     "load_model": "foldmesh.model",
     "Model": "foldmesh.model",
+    "PointCloud": "foldmesh.datatypes",
     "mesh": "foldmesh.pipeline",
     "MeshResult": "foldmesh.pipeline",
     "FoldmeshError": "foldmesh.errors",

@@ -27,6 +27,11 @@ from foldmesh.datatypes import PointCloud, Polyline, TriSurface
 from foldmesh.errors import InputError, ModelError
 
 __all__ = [
+    # The data types a SurfaceSpec / WellSpec takes as `data=` (defined in foldmesh.datatypes), here for the
+    # model builder: `from foldmesh.model import PointCloud, SurfaceSpec`.
+    "PointCloud",
+    "TriSurface",
+    "Polyline",
     "Box",
     "check_surface_data",
     "MeshOptions",
