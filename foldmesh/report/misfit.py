@@ -39,6 +39,8 @@ def read_clouds(summary: dict, surface_names: dict[int, str]) -> tuple[dict[int,
     from foldmesh.io import read
 
     markers = {name: marker for marker, name in surface_names.items()}
+    model_file = summary.get("model", {}).get("path")
+    base = Path(model_file).parent if model_file else Path.cwd()  # sources are relative to the model file
     clouds, missing = {}, {}
     for spec in summary.get("model", {}).get("surfaces", []):
         name, source = spec.get("name"), spec.get("source")
@@ -48,7 +50,7 @@ def read_clouds(summary: dict, surface_names: dict[int, str]) -> tuple[dict[int,
             missing[name] = "data given in memory, not in a file"
             continue
         try:
-            data = read(Path(source), name=name)
+            data = read(base / source, name=name)
         except (FoldmeshError, OSError) as exc:
             log.warning("surface %r: its input points are not shown (%s)", name, exc)
             missing[name] = f"cannot read {source}: {exc}"
