@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from foldmesh.datatypes import TetMesh
+from foldmesh.geometry.sizing import max_tet_volume
 
 __all__ = ["quality_bounds", "triangle_min_angles"]
 
@@ -57,7 +58,7 @@ def quality_bounds(options: dict, mesh: TetMesh, quality: dict[str, np.ndarray],
                          int(np.count_nonzero(a < angle * (1 - 1e-9)))))
     volume = options.get("max_volume")
     if volume is None and options.get("refine_length"):
-        volume = options["refine_length"] ** 3 / (6.0 * np.sqrt(2.0))  # a regular tetrahedron of that edge
+        volume = max_tet_volume(options["refine_length"])  # the bound the volume stage gave TetGen
     if volume is not None:
         rows.append(_row("tetrahedron volume, at most", "m³", float(volume), float(volumes.max()),
                          int(np.count_nonzero(volumes > volume * (1 + 1e-9)))))
