@@ -33,9 +33,12 @@ def load_surface(spec: SurfaceSpec, *, origin, tol: Tolerance) -> PointCloud | T
 
     Raises
     ------
-    ModelError
+    InputError
         A source file with NaN or infinite coordinates, or fewer than 3
-        points; ``boundary = "mesh"`` for a source file that holds only points.
+        points: refused by its reader (naming the file and line), or here,
+        as a ModelError, for whatever a reader lets through.
+    ModelError
+        ``boundary = "mesh"`` for a source file that holds only points.
     """
     # In-memory data were checked when the SurfaceSpec was made; a file is checked here, once read.
     data = spec.data if spec.data is not None else _checked(read(spec.source, name=spec.name), spec)

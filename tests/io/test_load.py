@@ -113,16 +113,11 @@ def test_a_file_with_nan_rows_is_refused_naming_the_file_and_the_line(tmp_path):
         load_surface(SurfaceSpec("H", source=path), origin=np.zeros(3), tol=TOL)
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
-    "load_surface's docstring promises ModelError for a source file with NaN coordinates or fewer than 3 points, "
-    "but the readers refuse such files first with a plain InputError (ModelError's parent); the check in "
-    "load._checked is never reached. Fix the docstring (and drop this test) or raise ModelError."))
-def test_a_file_with_nan_rows_raises_the_documented_model_error(tmp_path):
+def test_a_file_with_nan_rows_is_refused_naming_the_file_and_row(tmp_path):
     path = tmp_path / "horizon.xyz"
     path.write_text("0 0 0\n1 0 0\nnan 1 0\n0 1 1\n")
-    with pytest.raises(InputError) as caught:
+    with pytest.raises(InputError, match=rf"{path}.*3"):
         load_surface(SurfaceSpec("H", source=path), origin=np.zeros(3), tol=TOL)
-    assert isinstance(caught.value, ModelError)
 
 
 def test_too_few_points_in_a_file_are_refused_naming_the_file(tmp_path):
