@@ -47,6 +47,7 @@ __all__ = [
     "UNFOLD_METHODS",
     "INTERPOLATIONS",
     "MESHERS",
+    "OPTIMIZERS",
     "EXPORT_FORMATS",
 ]
 
@@ -55,6 +56,9 @@ BoundaryMethod = Literal["auto", "convex", "alpha", "angular_gap", "mesh"]
 UnfoldMethod = Literal["auto", "pca", "isomap"]
 Interpolation = Literal["tps", "idw"]
 Mesher = Literal["tetgen", "tetwild"]
+#: ``[mesh] optimize``: "mmg" (MMG3D's optimisation then a local repair, every surface kept), "tetgen" (TetGen's
+#: own -O optimisation and dihedral bound), "none".
+Optimizer = Literal["mmg", "tetgen", "none"]
 #: ``[export] formats``: "vtu" (mesh.vtu + surfaces.vtu, always), "exodus" (mesh.exo), "gmsh" (mesh.msh),
 #: "ogs" (ogs/<surface>.vtu boundary meshes), "stl" / "obj" (surfaces/<surface>.stl / .obj).
 ExportFormat = Literal["vtu", "exodus", "gmsh", "ogs", "stl", "obj"]
@@ -64,12 +68,15 @@ BOUNDARY_METHODS: tuple[str, ...] = get_args(BoundaryMethod)
 UNFOLD_METHODS: tuple[str, ...] = get_args(UnfoldMethod)
 INTERPOLATIONS: tuple[str, ...] = get_args(Interpolation)
 MESHERS: tuple[str, ...] = get_args(Mesher)
+OPTIMIZERS: tuple[str, ...] = get_args(Optimizer)
 EXPORT_FORMATS: tuple[str, ...] = get_args(ExportFormat)
 
 #: Triangle does not terminate for minimum angles above about 34 degrees.
 MAX_MIN_ANGLE = 34.0
 #: TetGen's radius-edge bound cannot go below the regular tetrahedron's sqrt(6)/4 ~ 0.612.
 MIN_RADIUS_EDGE = 0.62
+#: No tetrahedron has all dihedral angles above the regular one's arccos(1/3) ~ 70.53 degrees.
+MAX_MIN_DIHEDRAL = 70.0
 #: Material ids are written as int32 (``MaterialIDs``).
 MAX_MATERIAL_ID = 2**31 - 1
 #: Surface names with this prefix are reserved for the six faces of the domain box.
@@ -252,6 +259,11 @@ class MeshOptions:
         of side ``refine_length``.
     preserve_surfaces : bool
         No Steiner points on the PLC facets (TetGen ``-Y``).
+    optimize : {"mmg", "tetgen", "none"}
+        Element optimisation after TetGen (see :mod:`foldmesh.volume.optimization`).
+    min_dihedral : float
+        Smallest dihedral angle asked for, degrees, in (0, 70]; reported in
+        summary.json ``quality.bounds_met`` together with ``max_radius_edge``.
     """
 
     refine_length: float = 50.0
@@ -260,6 +272,8 @@ class MeshOptions:
     mesher: Mesher = "tetgen"
     max_volume: float | None = None
     preserve_surfaces: bool = True
+    optimize: Optimizer = "mmg"
+    min_dihedral: float = 10.0
 
     def __post_init__(self) -> None:
         label = "[mesh]"
@@ -274,7 +288,13 @@ class MeshOptions:
         _set(self, refine_length=_length(label, "refine_length", self.refine_length), min_angle=min_angle,
              max_radius_edge=radius_edge, mesher=_choice(label, "mesher", self.mesher, MESHERS),
              max_volume=_optional_length(label, "max_volume", self.max_volume, unit="volume (model units cubed)"),
-             preserve_surfaces=_flag(label, "preserve_surfaces", self.preserve_surfaces))
+             preserve_surfaces=_flag(label, "preserve_surfaces", self.preserve_surfaces),
+             optimize=_choice(label, "optimize", self.optimize, OPTIMIZERS))
+        dihedral = _number(label, "min_dihedral", self.min_dihedral)
+        if not (np.isfinite(dihedral) and 0 < dihedral <= MAX_MIN_DIHEDRAL):
+            raise _fail(label, "min_dihedral", self.min_dihedral, f"must lie in (0, {MAX_MIN_DIHEDRAL:g}] degrees (the "
+                        "regular tetrahedron's is 70.53); 10 is reached on the demos")
+        _set(self, min_dihedral=dihedral)
 
 
 @dataclass(frozen=True)

@@ -30,7 +30,7 @@ __all__ = ["mesh", "compare", "MeshResult", "STAGES"]
 
 log = logging.getLogger(__name__)
 
-STAGES = ("load", "surfaces", "intersect", "conform", "assemble", "volume", "regions", "quality")
+STAGES = ("load", "surfaces", "intersect", "conform", "assemble", "volume", "optimize", "regions", "quality")
 Progress = Callable[[str, str], None]
 
 
@@ -142,17 +142,21 @@ def mesh(model: Model, *, progress: Progress | None = None, isolate: bool = True
     mesher = volume.MESHER_NAMES[model.mesh.mesher]
     with timer.stage("volume", f"{mesher} on {len(assembled.plc.triangles)} triangles"):
         tetra = volume.mesh_volume(assembled.plc, model.mesh, isolate=isolate, tol=tol)
+    with timer.stage("optimize", f"element optimisation ({model.mesh.optimize})"):
+        optimized = volume.optimize_volume(tetra, assembled.plc, model.mesh, isolate=isolate)
+        tetra = optimized.mesh
     with timer.stage("regions", "finding compartments and materials"):
         regions = volume.find_regions(tetra, units, assembled.names)
     with timer.stage("quality", "measuring element quality"):
-        quality = quality_summary(tetra.points, tetra.tets)
+        quality = quality_summary(tetra.points, tetra.tets, min_dihedral=model.mesh.min_dihedral,
+                                  max_radius_edge=model.mesh.max_radius_edge)
         volumes = tet_volumes(tetra.points, tetra.tets)
         checks = assembled.checks + volume.check_volume(volumes, box, tol, mesher=model.mesh.mesher)
         wells_report = volume.well_report(assembled.well_ids, network.wells.counts, tetra.points, tetra.tets,
                                           assembled.plc, tol)
         checks += ["wells_are_mesh_edges"] if assembled.well_ids else []
     summary = build_summary(model, fitted, sheets, sides, network, assembled, tetra, regions, volumes, quality,
-                            checks, wells_report, timer.timings, tol)
+                            checks, wells_report, timer.timings, tol, optimized=optimized)
     return _result(tetra, regions, assembled, summary, origin, model.export)
 
 

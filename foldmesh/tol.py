@@ -26,6 +26,7 @@ __all__ = [
     "DOUBLED_SPACING",
     "TRIPLE_POINT_REACH",
     "EXTENDED_AREA",
+    "OPTIMIZED_VOLUME",
 ]
 
 #: Relative area (to the squared extent of a triangulated surface in its parameter plane) below which an input
@@ -50,6 +51,10 @@ TRIPLE_POINT_REACH = 1e3
 #: Relative area (to a surface's total area) above which the surface counts as extended past its data in the
 #: summary: below it the "extension" is the triangulation rounding the data's boundary.
 EXTENDED_AREA = 1e-3
+#: Relative volume change (to a compartment's volume) allowed when the optimisation stage (MMG and the local repair)
+#: rewrites its tetrahedra: they must tile the same region, so the sum changes by round-off only (~1e-15); a lost or
+#: moved surface triangle changes it by a tetrahedron's share, ~1e-5 at any practical refine length.
+OPTIMIZED_VOLUME = 1e-9
 
 
 @dataclass(frozen=True)

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["tet_volumes", "radius_edge_ratio", "dihedral_angles", "aspect_ratio", "statistics", "quality_summary"]
+__all__ = ["tet_volumes", "radius_edge_ratio", "dihedral_angles", "aspect_ratio", "statistics", "quality_summary",
+           "bounds_met"]
 
 _EDGES = np.array([[0, 1], [0, 2], [0, 3], [1, 2], [1, 3], [2, 3]])
 
@@ -71,12 +72,49 @@ def statistics(values: np.ndarray) -> dict[str, float]:
             "p99": float(np.percentile(values, 99)), "max": float(values.max())}
 
 
-def quality_summary(points: np.ndarray, tets: np.ndarray) -> dict[str, dict[str, float]]:
-    """Quality statistics of a tetrahedral mesh, as stored in summary.json."""
-    dihedral = dihedral_angles(points, tets)
-    return {
-        "radius_edge_ratio": statistics(radius_edge_ratio(points, tets)),
-        "min_dihedral_deg": statistics(dihedral.min(axis=1)),
-        "max_dihedral_deg": statistics(dihedral.max(axis=1)),
+def quality_summary(points: np.ndarray, tets: np.ndarray, *, min_dihedral: float | None = None,
+                    max_radius_edge: float | None = None) -> dict:
+    """Quality statistics of a tetrahedral mesh, as stored in summary.json; with bounds, also ``bounds_met``."""
+    dihedral = dihedral_angles(points, tets).min(axis=1)
+    ratio = radius_edge_ratio(points, tets)
+    out = {
+        "radius_edge_ratio": statistics(ratio),
+        "min_dihedral_deg": statistics(dihedral),
+        "max_dihedral_deg": statistics(dihedral_angles(points, tets).max(axis=1)),
         "volume": statistics(tet_volumes(points, tets)),
     }
+    if min_dihedral is not None or max_radius_edge is not None:
+        out["bounds_met"] = bounds_met(dihedral, ratio, min_dihedral=min_dihedral, max_radius_edge=max_radius_edge)
+    return out
+
+
+def bounds_met(min_dihedrals: np.ndarray, ratios: np.ndarray, *, min_dihedral: float | None,
+               max_radius_edge: float | None) -> dict:
+    """Per bound asked: the bound, the worst value, how many tetrahedra are beyond it, and whether it is met.
+
+    Parameters
+    ----------
+    min_dihedrals : (m,) float
+        Smallest dihedral angle of each tetrahedron, degrees.
+    ratios : (m,) float
+        Radius-edge ratio of each tetrahedron.
+    min_dihedral, max_radius_edge : float, optional
+        The bounds; ``None`` is not asked.
+
+    Returns
+    -------
+    dict
+        ``{"min_dihedral_deg": {"bound", "worst", "beyond", "met"}, "max_radius_edge": {...}, "all_met": bool}``.
+    """
+    out = {}
+    if min_dihedral is not None:
+        worst = float(min_dihedrals.min()) if len(min_dihedrals) else float("nan")
+        beyond = int(np.sum(min_dihedrals < min_dihedral))
+        out["min_dihedral_deg"] = {"bound": float(min_dihedral), "worst": worst, "beyond": beyond, "met": beyond == 0}
+    if max_radius_edge is not None:
+        worst = float(ratios.max()) if len(ratios) else float("nan")
+        beyond = int(np.sum(~(ratios <= max_radius_edge)))
+        out["max_radius_edge"] = {"bound": float(max_radius_edge), "worst": worst, "beyond": beyond,
+                                  "met": beyond == 0}
+    out["all_met"] = all(v["met"] for v in out.values())
+    return out

@@ -18,7 +18,7 @@ __all__ = ["build_summary", "fit_report", "model_dict"]
 
 
 def build_summary(model: Model, fitted, sheets, sides: dict, network, assembled, tetra, regions, volumes, quality,
-                  checks, wells, timings, tol) -> dict:
+                  checks, wells, timings, tol, optimized=None) -> dict:
     """The summary of one run (local coordinates), as written to summary.json.
 
     Parameters
@@ -43,6 +43,8 @@ def build_summary(model: Model, fitted, sheets, sides: dict, network, assembled,
     timings : dict
         Stage -> seconds.
     tol : Tolerance
+    optimized : Optimized, optional
+        The optimisation stage's result: ``quality.optimization`` and its warnings.
     """
     from foldmesh import __version__
 
@@ -76,8 +78,9 @@ def build_summary(model: Model, fitted, sheets, sides: dict, network, assembled,
         "materials": mats,
         "total_volume": float(volumes.sum()),
         "quality": quality,
+        "optimization": {"requested": model.mesh.optimize, "applied": optimized.method if optimized else "none"},
         "checks": checks,
-        "warnings": regions.warnings,
+        "warnings": list(regions.warnings) + (list(optimized.warnings) if optimized else []),
         "timings_s": {k: round(v, 4) for k, v in timings.items()},
         "tolerance": {"scale": tol.scale, "merge": tol.merge_distance, "snap": tol.snap_distance},
         "wells": wells,

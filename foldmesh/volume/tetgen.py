@@ -18,9 +18,17 @@ __all__ = ["tetrahedralize", "tetgen_switches"]
 log = logging.getLogger(__name__)
 
 
-def tetgen_switches(*, max_radius_edge: float, max_volume: float | None, preserve_surfaces: bool = True) -> str:
-    """TetGen switches: PLC, quality, volume bound, regions, face-to-tet adjacency, quiet."""
+def tetgen_switches(*, max_radius_edge: float, max_volume: float | None, preserve_surfaces: bool = True,
+                    min_dihedral: float | None = None) -> str:
+    """TetGen switches: PLC, quality, volume bound, regions, face-to-tet adjacency, quiet.
+
+    ``min_dihedral`` (degrees) turns on TetGen's own optimisation: the quality
+    bound ``q<ratio>/<angle>``, the strongest ``-O10/7`` (flips, smoothing,
+    vertex insertion and deletion) aiming at that angle.
+    """
     switches = f"pq{max_radius_edge:.6g}"
+    if min_dihedral is not None:
+        switches += f"/{min_dihedral:.6g}O10/7"
     if max_volume is not None:
         switches += f"a{max_volume:.17g}"
     if preserve_surfaces:
@@ -36,6 +44,7 @@ def tetrahedralize(
     preserve_surfaces: bool = True,
     isolate: bool = True,
     snap=None,
+    min_dihedral: float | None = None,
 ) -> VolumeMesh:
     """Mesh a checked PLC with TetGen.
 
@@ -56,6 +65,8 @@ def tetrahedralize(
         Rounds centred coordinates onto a scale-relative grid
         (:meth:`foldmesh.tol.Tolerance.quantize`), so that a translated model gives
         the same mesh.
+    min_dihedral : float, optional
+        Turns on TetGen's own optimisation towards this angle (``[mesh] optimize = "tetgen"``).
 
     Returns
     -------
@@ -64,7 +75,7 @@ def tetrahedralize(
         value per closed compartment.
     """
     switches = tetgen_switches(max_radius_edge=max_radius_edge, max_volume=max_volume,
-                               preserve_surfaces=preserve_surfaces)
+                               preserve_surfaces=preserve_surfaces, min_dihedral=min_dihedral)
     # Centre the model: TetGen's predicates are exact, but its tolerances and
     # Steiner point positions are not, and UTM offsets waste digits.
     center = 0.5 * (plc.vertices.min(axis=0) + plc.vertices.max(axis=0))

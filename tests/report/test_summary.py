@@ -98,6 +98,8 @@ def test_summary_keys_quality_and_json(single_horizon):
     assert summary["model"]["name"] == model.name
     assert summary["warnings"] == [] and summary["checks"] and all(isinstance(c, str) for c in summary["checks"])
     for name, stats in summary["quality"].items():
+        if name == "bounds_met":
+            continue
         assert set(stats) == QUALITY_STATS, name
         assert stats["min"] <= stats["mean"] <= stats["max"] and stats["min"] <= stats["p99"] <= stats["max"]
     assert summary["quality"]["volume"]["min"] > 0
