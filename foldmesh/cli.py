@@ -80,12 +80,13 @@ class _Reporter:
 
 
 def _add_common(parser: argparse.ArgumentParser, *, output_required: bool = True) -> None:
-    from foldmesh.model import MESHERS
+    from foldmesh.model import MESHERS, OPTIMIZERS
 
     parser.add_argument("-o", "--output", type=Path, required=output_required, help="output folder")
     parser.add_argument("-q", "--quiet", action="store_true", help="no progress output")
     parser.add_argument("--refine-length", type=float, help="override the model's [mesh] refine_length")
     parser.add_argument("--mesher", choices=MESHERS, help="override the model's [mesh] mesher")
+    parser.add_argument("--optimize", choices=OPTIMIZERS, help="override the model's [mesh] optimize")
     parser.add_argument("--format", action="append", metavar="FMT",
                         help="export format(s), repeatable or comma-separated, overriding [export] formats: "
                              "exodus, gmsh, ogs, stl, obj (mesh.vtu, surfaces.vtu and summary.json always)")
@@ -100,6 +101,8 @@ def _overridden(model, args):
         options["refine_length"] = args.refine_length
     if getattr(args, "mesher", None):
         options["mesher"] = args.mesher
+    if getattr(args, "optimize", None):
+        options["optimize"] = args.optimize
     if options:
         model = replace(model, mesh=replace(model.mesh, **options))
     if getattr(args, "format", None):
@@ -116,7 +119,22 @@ def _run(model, args) -> int:
         reporter("write", f"writing {args.output}")
         written = result.write(args.output, formats=model.export)
     _print_summary(reporter, result.summary, written, args.output)
+    for line in bound_warnings(result.summary):
+        print(f"foldmesh: warning: {line}", file=sys.stderr)
     return 0
+
+
+def bound_warnings(summary: dict) -> list[str]:
+    """One line per quality bound of ``[mesh]`` that the mesh misses (summary.json ``quality.bounds_met``)."""
+    bounds = summary.get("quality", {}).get("bounds_met", {})
+    lines = []
+    for key, what, relation in (("min_dihedral_deg", "min dihedral angle", "below"),
+                                ("max_radius_edge", "max radius-edge ratio", "above")):
+        b = bounds.get(key)
+        if b and not b["met"]:
+            lines.append(f"{what} bound {b['bound']:g} missed: worst {b['worst']:.3g}, {b['beyond']} tetrahedra "
+                         f"{relation} it (summary.json quality.bounds_met)")
+    return lines
 
 
 def _print_summary(reporter: _Reporter, summary: dict, written, outdir: Path) -> None:

@@ -1,0 +1,205 @@
+"""The optimisation stage: MMG + local repair keep every marked triangle, compartment and well edge."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from foldmesh.datatypes import PLC
+from foldmesh.errors import MeshingError, ModelError
+from foldmesh.geometry.quality import dihedral_angles, radius_edge_ratio, tet_volumes
+from foldmesh.model import MeshOptions
+from foldmesh.volume import optimize, tetrahedralize
+from foldmesh.volume.improve import improve_tets, tet_scores
+from foldmesh.volume.optimization import face_pairs
+from foldmesh.volume.volume_mesh import VolumeMesh
+from helpers import cube_tets, tet_face_keys
+
+
+def _layered_box_with_well():
+    """A 4 x 3 x 2 box split by a wavy internal surface at z ~ 1 (marker 7), crossed by a vertical well."""
+    n = 9
+    xs, ys = np.linspace(0, 4, n), np.linspace(0, 3, n)
+    levels = (0.0, None, 2.0)
+    pts, tris, marks = [], [], []
+    grid = {}
+    for k, z in enumerate(levels):
+        for j, y in enumerate(ys):
+            for i, x in enumerate(xs):
+                height = 1.0 + 0.15 * np.sin(1.7 * x) * np.cos(2.1 * y) if z is None else z
+                grid[k, i, j] = len(pts)
+                pts.append([x, y, height])
+    for k, marker in ((0, 1), (1, 7), (2, 2)):
+        for j in range(n - 1):
+            for i in range(n - 1):
+                a, b, c, d = grid[k, i, j], grid[k, i + 1, j], grid[k, i + 1, j + 1], grid[k, i, j + 1]
+                tris += [[a, b, c], [a, c, d]]
+                marks += [marker, marker]
+    # Walls: quads between consecutive levels along the four sides.
+    sides = [[(i, 0) for i in range(n)], [(n - 1, j) for j in range(n)], [(i, n - 1) for i in range(n)][::-1],
+             [(0, j) for j in range(n)][::-1]]
+    for s, side in enumerate(sides):
+        for k in (0, 1):
+            for (i0, j0), (i1, j1) in zip(side[:-1], side[1:]):
+                p, q = grid[k, i0, j0], grid[k, i1, j1]
+                r, t = grid[k + 1, i1, j1], grid[k + 1, i0, j0]
+                tris += [[p, q, r], [p, r, t]]
+                marks += [3 + s, 3 + s]
+    # A well from (1.9, 1.4, 0.3) to (2.1, 1.6, 1.7) in four segments (its nodes are PLC vertices).
+    first = len(pts)
+    pts += np.linspace([1.9, 1.4, 0.3], [2.1, 1.6, 1.7], 5).tolist()
+    segments = np.column_stack([np.arange(first, first + 4), np.arange(first + 1, first + 5)])
+    pts = np.array(pts)
+    return PLC(pts, np.array(tris), np.array(marks), segments)
+
+
+@pytest.fixture(scope="module")
+def meshed():
+    """TetGen's mesh of the layered box (child process), and the MMG optimisation of it (child process)."""
+    plc = _layered_box_with_well()
+    # Keep only well segments that stay on one side of the internal surface (z < 0.8 here).
+    below = plc.vertices[plc.segments].max(axis=1)[:, 2] < 0.8
+    plc = PLC(plc.vertices, plc.triangles, plc.markers, plc.segments[below])
+    tetra = tetrahedralize(plc, max_volume=0.01)
+    return plc, tetra, optimize(tetra, plc, method="mmg", min_dihedral=10.0, max_radius_edge=1.2)
+
+
+def test_tetgen_leaves_slivers_that_mmg_removes(meshed):
+    """On this small box (surface triangles as large as the tets) a few tets with all four corners on surfaces stay
+    poor; the demos reach >= 10 degrees everywhere (tests/test_pipeline.py)."""
+    _, tetra, result = meshed
+    before = dihedral_angles(tetra.points, tetra.tets).min(axis=1)
+    assert result.method == "mmg" and result.warnings == []
+    after = dihedral_angles(result.mesh.points, result.mesh.tets).min(axis=1)
+    assert after.min() > 2 * before.min()
+    assert (after < 10).sum() * 3 <= (before < 10).sum()
+    assert np.percentile(radius_edge_ratio(result.mesh.points, result.mesh.tets), 99) <= 2.0
+
+
+def test_marked_triangles_compartments_and_wells_are_kept(meshed):
+    plc, tetra, result = meshed
+    out = result.mesh
+    volumes = tet_volumes(out.points, out.tets)
+    assert volumes.min() > 0
+    # The PLC's vertices come first, at their exact coordinates.
+    np.testing.assert_array_equal(out.points[:len(plc.vertices)], plc.vertices)
+    # The same triangles (same vertex ids, same markers, same order), each a face of the new tets.
+    np.testing.assert_array_equal(out.faces, tetra.faces)
+    np.testing.assert_array_equal(out.face_markers, tetra.face_markers)
+    keys = {tuple(k) for k in tet_face_keys(out.tets).tolist()}
+    assert all(tuple(sorted(f)) in keys for f in out.faces.tolist())
+    for row, (a, b) in zip(out.faces, out.face_tets):
+        assert set(row) < set(out.tets[a]) and (b < 0 or set(row) < set(out.tets[b]))
+    # Compartment volumes unchanged to 1e-9; the two sides of the internal surface differ.
+    comps_before = np.round(tetra.attributes).astype(int)
+    comps = np.round(out.attributes).astype(int)
+    before = tet_volumes(tetra.points, tetra.tets)
+    for c in np.unique(comps_before):
+        assert volumes[comps == c].sum() == pytest.approx(before[comps_before == c].sum(), rel=1e-9)
+    internal = out.face_markers == 7
+    assert np.all(comps[out.face_tets[internal, 0]] != comps[out.face_tets[internal, 1]])
+    # Every well segment is still an edge.
+    edges = {tuple(sorted(e)) for t in out.tets.tolist() for e in ((t[0], t[1]), (t[0], t[2]), (t[0], t[3]),
+                                                                   (t[1], t[2]), (t[1], t[3]), (t[2], t[3]))}
+    assert len(plc.segments) and all(tuple(sorted(s)) in edges for s in plc.segments.tolist())
+
+
+def test_same_input_gives_the_same_mesh(meshed):
+    plc, tetra, result = meshed
+    again = optimize(tetra, plc, method="mmg", min_dihedral=10.0, max_radius_edge=1.2, isolate=False)
+    np.testing.assert_array_equal(again.mesh.points, result.mesh.points)
+    np.testing.assert_array_equal(again.mesh.tets, result.mesh.tets)
+
+
+@pytest.mark.parametrize("damage", ["lost", "moved"])
+def test_a_single_lost_or_moved_marked_triangle_is_refused(meshed, damage, monkeypatch):
+    """If MMG lost one marked triangle (or moved one of its vertices), the TetGen mesh is kept with a warning."""
+    plc, tetra, _ = meshed
+    from foldmesh.volume import mmg_worker
+
+    real = mmg_worker.run
+
+    def broken(**inputs):
+        out = real(**inputs)
+        if damage == "moved":
+            out["points"] = out["points"].copy()
+            out["points"][int(inputs["faces"][0, 0])] += 1e-3
+        else:
+            out["tets"] = _flip_one_marked_triangle(out["points"], out["tets"], inputs["faces"])
+        return out
+
+    monkeypatch.setattr(mmg_worker, "run", broken)
+    result = optimize(tetra, plc, method="mmg", min_dihedral=10.0, max_radius_edge=1.2, isolate=False)
+    assert result.method == "none (fallback)" and result.mesh is tetra
+    assert len(result.warnings) == 1 and "TetGen's mesh kept" in result.warnings[0]
+
+
+def _flip_one_marked_triangle(points, tets, faces):
+    """Swap the diagonal shared by two coplanar bottom triangles inside the tets: a 4-4 flip is not possible
+    without the apexes, so re-cone both tets onto the other diagonal (the marked triangles vanish)."""
+    bottom = np.flatnonzero(np.all(points[faces][:, :, 2] <= points[:, 2].min() + 1e-12, axis=1))
+    keys = tet_face_keys(tets)
+    owner = np.tile(np.arange(len(tets)), 4)
+    lookup = {tuple(k): int(o) for k, o in zip(keys.tolist(), owner.tolist())}
+    for i in bottom.tolist():
+        for j in bottom.tolist():
+            shared = set(faces[i]) & set(faces[j])
+            if i < j and len(shared) == 2:
+                a, b = sorted(shared)
+                c, d = (set(faces[i]) - shared).pop(), (set(faces[j]) - shared).pop()
+                ti, tj = lookup[tuple(sorted(faces[i]))], lookup[tuple(sorted(faces[j]))]
+                if set(tets[ti]) - set(faces[i]) == set(tets[tj]) - set(faces[j]):
+                    apex = (set(tets[ti]) - set(faces[i])).pop()
+                    out = tets.copy()
+                    out[ti], out[tj] = [a, c, d, apex], [b, c, d, apex]
+                    flip = tet_volumes(points, out[[ti, tj]]) < 0
+                    out[np.array([ti, tj])[flip], :2] = out[np.array([ti, tj])[flip], 1::-1]
+                    return out
+    # No two bottom triangles share an apex: drop one tet (the triangle is then not a face of two tets or one).
+    return np.delete(tets, lookup[tuple(sorted(faces[bottom[0]]))], axis=0)
+
+
+def test_method_none_and_tetgen_return_the_mesh_unchanged(meshed):
+    plc, tetra, _ = meshed
+    for method in ("none", "tetgen"):
+        result = optimize(tetra, plc, method=method, min_dihedral=10.0, max_radius_edge=1.2)
+        assert result.mesh is tetra and result.method == method
+
+
+def test_face_pairs_refuses_a_non_manifold_mesh():
+    points, tets = cube_tets((1, 1, 1))
+    with pytest.raises(MeshingError, match="face-manifold"):
+        face_pairs(np.vstack([tets, tets[:1]]))
+
+
+@settings(max_examples=15, deadline=None)
+@given(st.integers(0, 10_000), st.floats(0.05, 0.3))
+def test_repair_never_lowers_the_worst_score_and_keeps_the_volume(seed, jitter):
+    """Random interior perturbations of a cube mesh: the repair keeps boundary vertices and the total volume,
+    and the worst score does not drop."""
+    points, tets = cube_tets((4, 4, 4))
+    rng = np.random.default_rng(seed)
+    interior = np.all((points > 1e-9) & (points < 1 - 1e-9), axis=1)
+    moved = points.copy()
+    moved[interior] += rng.uniform(-jitter, jitter, (interior.sum(), 3)) / 4
+    keep = tet_volumes(moved, tets) > 0
+    if not keep.all():
+        moved = points  # a perturbation that inverts a tet is not a mesh; repair the unperturbed one
+    before = tet_scores(moved, tets, min_dihedral=30.0, max_radius_edge=2.0).min()
+    out_points, out_tets, kept = improve_tets(moved, tets, interior, min_dihedral=30.0, max_radius_edge=2.0)
+    np.testing.assert_array_equal(out_points[~interior], moved[~interior])
+    assert tet_volumes(out_points, out_tets).min() > 0
+    assert tet_volumes(out_points, out_tets).sum() == pytest.approx(1.0, rel=1e-12)
+    assert tet_scores(out_points, out_tets, min_dihedral=30.0, max_radius_edge=2.0).min() >= before - 1e-12
+    assert len(kept) == len(out_tets)
+
+
+def test_mesh_options_validate_optimize_and_min_dihedral():
+    assert MeshOptions().optimize == "mmg" and MeshOptions().min_dihedral == 10.0
+    with pytest.raises(ModelError, match="optimize"):
+        MeshOptions(optimize="fast")
+    for bad in (0.0, -1.0, 75.0, float("nan"), "10"):
+        with pytest.raises(ModelError, match="min_dihedral"):
+            MeshOptions(min_dihedral=bad)
