@@ -1,12 +1,14 @@
 """All benchmarks in one command: ``./run.sh bench`` (or ``python benchmarks/run.py``).
 
-Prints three tables:
+Prints four tables:
 
 1. stage timings of the demo model at two resolutions;
 2. the intersection kernel against VTK's vtkIntersectionPolyDataFilter
    (pyvista ``PolyData.intersection``) on two wavy surfaces, as a ratio;
 3. Isomap unfolding (time, peak memory) against scikit-learn's Isomap, and
-   the angular-gap boundary against the alpha shape, on a recumbent fold.
+   the angular-gap boundary against the alpha shape, on a recumbent fold;
+4. element quality and time: TetGen alone, + MMG and the repair, TetGen -O
+   (``bench_quality.py``), for the demos at refine 100, 50, 35.
 """
 
 from __future__ import annotations
@@ -61,6 +63,9 @@ def main(argv=None) -> int:
     import bench_unfold
 
     bench_unfold.run((10_000, 50_000) if args.quick else bench_unfold.DEFAULT_SIZES)
+    import bench_quality
+
+    bench_quality.run((150.0, 100.0) if args.quick else (100.0, 50.0, 35.0))
     return 0
 
 

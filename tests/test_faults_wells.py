@@ -181,7 +181,24 @@ def test_demos_run_from_the_command_line(tmp_path, capsys):
         assert name in listed
     assert main(["demo", "fault_offset", "-o", str(tmp_path), "-q", "--refine-length", "200"]) == 0
     assert (tmp_path / "mesh.vtu").is_file()
+    # TetGen's default radius-edge bound 1.2 is missed next to the surfaces: one warning line, even with -q.
+    err = capsys.readouterr().err
+    assert "foldmesh: warning: max radius-edge ratio bound 1.2 missed" in err
+    assert "min dihedral angle bound" not in err
     assert main(["demo", "nope", "-o", str(tmp_path / "x"), "-q"]) == 2
+
+
+@pytest.mark.parametrize("which", ["dying", "fractures"])
+def test_optimised_meshes_have_no_slivers(which, request):
+    """The dying fault (an internal surface inside one compartment) and the wells survive the optimisation, and
+    the goals of min dihedral >= 10 degrees and radius-edge <= 2 hold."""
+    from foldmesh.geometry.quality import dihedral_angles, radius_edge_ratio
+
+    result = request.getfixturevalue(which)
+    result = result[2] if isinstance(result, tuple) else result
+    assert result.summary["optimization"]["applied"] == "mmg"
+    assert dihedral_angles(result.points, result.tets).min() >= 10.0
+    assert radius_edge_ratio(result.points, result.tets).max() <= 2.0
 
 
 def test_wells_vtu_holds_the_well_as_mesh_lines(fractures, tmp_path):

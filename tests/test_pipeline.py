@@ -96,3 +96,30 @@ def test_single_horizon_volumes(single_horizon):
     for name, exact in truth.unit_volumes.items():
         assert volumes[name] == pytest.approx(exact, rel=5e-3)
     assert result.summary["counts"]["compartments"] == 2
+
+
+def test_optimised_demo_meets_the_dihedral_and_radius_edge_goals(demo):
+    """MMG + the local repair: no tet below 10 degrees, none above radius-edge 2; summary.json says so."""
+    from foldmesh.geometry.quality import dihedral_angles, radius_edge_ratio
+
+    _, _, result = demo
+    dihedral = dihedral_angles(result.points, result.tets).min(axis=1)
+    ratio = radius_edge_ratio(result.points, result.tets)
+    assert dihedral.min() >= 10.0 and ratio.max() <= 2.0
+    summary = result.summary
+    assert summary["optimization"] == {"requested": "mmg", "applied": "mmg"}
+    bounds = summary["quality"]["bounds_met"]
+    assert bounds["min_dihedral_deg"] == {"bound": 10.0, "worst": pytest.approx(dihedral.min()), "beyond": 0,
+                                          "met": True}
+    # The default radius-edge bound (TetGen's 1.2) is not reached next to the preserved surfaces: reported.
+    beyond = int((ratio > 1.2).sum())
+    assert bounds["max_radius_edge"] == {"bound": 1.2, "worst": pytest.approx(ratio.max()), "beyond": beyond,
+                                         "met": beyond == 0}
+    assert bounds["all_met"] == (beyond == 0)
+
+
+def test_utm_coordinates_give_identical_tets(demo, demo_utm):
+    _, _, result = demo
+    _, shifted = demo_utm
+    np.testing.assert_array_equal(shifted.tets, result.tets)
+    np.testing.assert_array_equal(shifted.faces, result.faces)

@@ -8,10 +8,14 @@ is below 1, and only moves or removes free vertices (not on a marked surface,
 not a PLC vertex, not a well node), so no surface triangle, interface or well
 edge changes:
 
-* smoothing: the vertex moves towards the centroid of its neighbours, or
+* smoothing: a free vertex moves towards the centroid of its neighbours, or
   towards the apex that would make its worst tetrahedron regular;
 * collapse: the vertex is merged into one of its neighbours (the tetrahedra
-  holding both vanish, the others take the neighbour in its place).
+  holding both vanish, the others take the neighbour in its place);
+* flips: two tetrahedra on a face become three around a new edge (2-3), or
+  three around an edge become two (3-2), when the removed face is not a
+  marked triangle and the removed edge not a well segment; this reaches the
+  tetrahedra whose four corners are all fixed.
 
 A move is kept only when every tetrahedron around the vertex stays positive
 and the worst score around it rises, so the pass never makes the mesh worse
@@ -25,6 +29,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from foldmesh.geometry.quality import tet_volumes
+
 __all__ = ["tet_scores", "improve_tets", "REPAIR_RADIUS_EDGE"]
 
 #: Radius-edge ratio the repair settles for when ``max_radius_edge`` asks for less: TetGen's own bound (1.2 by
@@ -34,6 +40,9 @@ REPAIR_RADIUS_EDGE = 2.0
 
 #: Relative gain of the worst score around a vertex below which a move is not worth it (round-off of the scores).
 _GAIN = 1e-9
+#: Relative difference (to the old tetrahedra's volume) above which a flip's new tetrahedra do not tile the same
+#: region (they overlap or leave a gap); a valid flip differs by round-off (~1e-15).
+_TILE = 1e-9
 #: Fractions of the way towards a smoothing target that are tried, longest first.
 _STEPS = (1.0, 0.5, 0.25)
 
@@ -102,36 +111,76 @@ def _scores(points, tets, ids, min_dihedral, max_radius_edge):  # pragma: no cov
     return out
 
 
-class _Star:
-    """Vertex -> alive tetrahedra around it, from a CSR table plus the stars that moves rewrote."""
+class _Mesh:
+    """The mesh being repaired: tetrahedra with room to grow, alive flags, compartments and vertex stars."""
 
-    def __init__(self, tets: np.ndarray, n: int):
-        flat = tets.ravel()
+    def __init__(self, points, tets, refs, keep_faces, keep_edges, min_dihedral, max_radius_edge):
+        self.points = np.ascontiguousarray(points, dtype=np.float64).copy()
+        self.count = len(tets)
+        self.tets = np.zeros((self.count + 1024, 4), dtype=np.int64)
+        self.tets[:self.count] = tets
+        self.refs = np.zeros(len(self.tets), dtype=np.int64)
+        self.refs[:self.count] = refs
+        self.alive = np.zeros(len(self.tets), dtype=bool)
+        self.alive[:self.count] = True
+        flat = np.asarray(tets, dtype=np.int64).ravel()
         order = np.argsort(flat, kind="stable")
         self.owner = order // 4
-        self.start = np.searchsorted(flat[order], np.arange(n + 1))
+        self.start = np.searchsorted(flat[order], np.arange(len(points) + 1))
         self.rewritten: dict[int, np.ndarray] = {}
+        self.keep_faces = {tuple(f) for f in np.sort(keep_faces, axis=1).tolist()}
+        self.keep_edges = {tuple(e) for e in np.sort(keep_edges, axis=1).tolist()}
+        self.bounds = (float(min_dihedral), float(max_radius_edge))
 
-    def __call__(self, v: int, alive: np.ndarray) -> np.ndarray:
+    def scores(self, ids: np.ndarray) -> np.ndarray:
+        return _scores(self.points, self.tets, ids, *self.bounds)
+
+    def star(self, v: int) -> np.ndarray:
+        """Alive tetrahedra around vertex ``v``."""
         ids = self.rewritten.get(v)
         if ids is None:
             ids = self.owner[self.start[v]:self.start[v + 1]]
-        return ids[alive[ids]]
+        return ids[self.alive[ids]]
+
+    def reserve(self, k: int) -> None:
+        """Room for ``k`` more tetrahedra."""
+        if self.count + k > len(self.tets):
+            grow = len(self.tets)
+            self.tets = np.vstack([self.tets, np.zeros((grow, 4), np.int64)])
+            self.refs = np.concatenate([self.refs, np.zeros(grow, np.int64)])
+            self.alive = np.concatenate([self.alive, np.zeros(grow, bool)])
+
+    def replace(self, old: np.ndarray, new: np.ndarray, ref: int) -> None:
+        """Kill tetrahedra ``old`` and add the rows of ``new`` (compartment ``ref``), updating the stars."""
+        self.reserve(len(new))
+        ids = np.arange(self.count, self.count + len(new))
+        self.tets[ids], self.refs[ids], self.alive[ids] = new, ref, True
+        self.count += len(new)
+        self.alive[old] = False
+        for v in np.unique(new).tolist():
+            self.rewritten[v] = np.unique(np.concatenate([self.star(v), ids[np.any(new == v, axis=1)]]))
 
 
-def improve_tets(points: np.ndarray, tets: np.ndarray, free: np.ndarray, *, min_dihedral: float,
-                 max_radius_edge: float, passes: int = 4) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Smooth and collapse free vertices of the tetrahedra that miss a bound.
+def improve_tets(points: np.ndarray, tets: np.ndarray, refs: np.ndarray, free: np.ndarray, *, min_dihedral: float,
+                 max_radius_edge: float, keep_faces=np.zeros((0, 3), np.int64), keep_edges=np.zeros((0, 2), np.int64),
+                 passes: int = 4) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Smooth, collapse and flip around the tetrahedra that miss a bound.
 
     Parameters
     ----------
     points : (n, 3) float
     tets : (m, 4) int
         Positively oriented.
+    refs : (m,) int
+        Compartment of each tetrahedron: no move mixes two.
     free : (n,) bool
         Vertices that may move or vanish.
     min_dihedral, max_radius_edge : float
         The bounds, degrees and ratio (the ratio aimed at is at least :data:`REPAIR_RADIUS_EDGE`).
+    keep_faces : (k, 3) int
+        Triangles no flip may remove (the marked faces).
+    keep_edges : (e, 2) int
+        Edges no flip may remove (well segments).
     passes : int
         Sweeps over the bad tetrahedra.
 
@@ -140,42 +189,36 @@ def improve_tets(points: np.ndarray, tets: np.ndarray, free: np.ndarray, *, min_
     points : (n, 3) float
         Moved free vertices; collapsed ones stay, unused.
     tets : (m', 4) int
-        Without the tetrahedra that collapses removed, in their original order.
-    kept : (m',) int
-        Index of each output tetrahedron in the input (for its attributes).
+    refs : (m',) int
     """
-    points = np.ascontiguousarray(points, dtype=np.float64).copy()
-    tets = np.ascontiguousarray(tets, dtype=np.int64).copy()
-    alive = np.ones(len(tets), dtype=bool)
-    star = _Star(tets, len(points))
-
-    max_radius_edge = max(max_radius_edge, REPAIR_RADIUS_EDGE)
-
-    def scores(ids):
-        return _scores(points, tets, ids, min_dihedral, max_radius_edge)
-
+    mesh = _Mesh(points, tets, refs, keep_faces, keep_edges, min_dihedral, max(max_radius_edge, REPAIR_RADIUS_EDGE))
     for _ in range(passes):
-        score = scores(np.arange(len(tets)))
-        bad = np.flatnonzero(alive & (score < 1.0))
+        score = mesh.scores(np.arange(mesh.count))
+        bad = np.flatnonzero(mesh.alive[:mesh.count] & (score < 1.0))
         changed = False
         for t in bad[np.argsort(score[bad], kind="stable")].tolist():
-            if not alive[t]:
+            if not mesh.alive[t]:
                 continue
-            for v in tets[t][free[tets[t]]].tolist():
-                if _smooth(points, tets, star(v, alive), v, scores) or _collapse(tets, alive, star, v, scores):
+            if _flip(mesh, t):
+                changed = True
+                continue
+            for v in mesh.tets[t][free[mesh.tets[t]]].tolist():
+                if _smooth(mesh, v) or _collapse(mesh, v):
                     changed = True
                     break
         if not changed:
             break
-    kept = np.flatnonzero(alive)
-    return points, tets[kept], kept
+    keep = np.flatnonzero(mesh.alive[:mesh.count])
+    return mesh.points, mesh.tets[keep], mesh.refs[keep]
 
 
-def _smooth(points, tets, ids, v, scores) -> bool:
+def _smooth(mesh: _Mesh, v: int) -> bool:
     """Move ``v`` towards the centroid of its neighbours or the ideal apex of its worst tet, if that helps."""
-    if len(ids) == 0:
+    ids = mesh.star(v)
+    if len(ids) == 0 or len(np.unique(mesh.refs[ids])) > 1:
         return False
-    old = scores(ids)
+    points, tets = mesh.points, mesh.tets
+    old = mesh.scores(ids)
     worst = old.min()
     here = points[v].copy()
     ring = np.unique(tets[ids])
@@ -195,19 +238,20 @@ def _smooth(points, tets, ids, v, scores) -> bool:
     for target in targets:
         for step in _STEPS:
             points[v] = here + step * (target - here)
-            new = scores(ids).min()
+            new = mesh.scores(ids).min()
             if new > best_score:
                 best, best_score = points[v].copy(), new
     points[v] = here if best is None else best
     return best is not None
 
 
-def _collapse(tets, alive, star, v, scores) -> bool:
+def _collapse(mesh: _Mesh, v: int) -> bool:
     """Merge ``v`` into the neighbour that leaves the best tetrahedra around it, if that beats the old ones."""
-    ids = star(v, alive)
-    if len(ids) == 0:
+    ids = mesh.star(v)
+    if len(ids) == 0 or len(np.unique(mesh.refs[ids])) > 1:
         return False
-    worst = scores(ids).min()
+    tets = mesh.tets
+    worst = mesh.scores(ids).min()
     ring = np.unique(tets[ids])
     best_u, best_score = -1, worst * (1 + _GAIN) + _GAIN
     saved = tets[ids].copy()
@@ -216,15 +260,74 @@ def _collapse(tets, alive, star, v, scores) -> bool:
         if not keep.any():
             continue
         tets[ids] = np.where(saved == v, u, saved)
-        new = scores(ids[keep]).min()
+        new = mesh.scores(ids[keep]).min()
         tets[ids] = saved
         if new > best_score:
             best_u, best_score = u, new
     if best_u < 0:
         return False
-    gone = np.any(saved == best_u, axis=1)
-    tets[ids] = np.where(saved == v, best_u, saved)
-    alive[ids[gone]] = False
-    star.rewritten[best_u] = np.unique(np.concatenate([star(best_u, alive), ids[~gone]]))
-    star.rewritten[v] = ids[:0]
+    keep = ~np.any(saved == best_u, axis=1)
+    mesh.replace(ids, np.where(saved == v, best_u, saved)[keep], int(mesh.refs[ids[0]]))
     return True
+
+
+def _flip(mesh: _Mesh, t: int) -> bool:
+    """The best 2-3 flip (a face of ``t``) or 3-2 flip (an edge of ``t``) that raises the worst score, if any."""
+    mesh.reserve(3)
+    tets = mesh.tets
+    corners = tets[t].tolist()
+    best = None
+    worst_t = mesh.scores(np.array([t]))[0]
+    for k in range(4):  # 2-3: the face opposite corner k and the tet on its other side
+        face = tuple(sorted(corners[:k] + corners[k + 1:]))
+        if face in mesh.keep_faces:
+            continue
+        other = np.intersect1d(np.intersect1d(mesh.star(face[0]), mesh.star(face[1])), mesh.star(face[2]))
+        other = other[other != t]
+        if len(other) != 1 or mesh.refs[other[0]] != mesh.refs[t]:
+            continue
+        d, e = corners[k], int(np.setdiff1d(tets[other[0]], face)[0])
+        a, b, c = face
+        new = np.array([[a, b, d, e], [b, c, d, e], [c, a, d, e]])
+        best = _better(mesh, np.array([t, other[0]]), new, best)
+    for i in range(4):  # 3-2: an edge of t with exactly three tets around it
+        for j in range(i + 1, 4):
+            d, e = corners[i], corners[j]
+            if (min(d, e), max(d, e)) in mesh.keep_edges:
+                continue
+            ring = np.intersect1d(mesh.star(d), mesh.star(e))
+            if len(ring) != 3 or np.any(mesh.refs[ring] != mesh.refs[t]):
+                continue
+            around = np.setdiff1d(tets[ring], [d, e])
+            if len(around) != 3 or any(tuple(sorted((d, e, int(x)))) in mesh.keep_faces for x in around):
+                continue
+            a, b, c = around.tolist()
+            best = _better(mesh, ring, np.array([[a, b, c, d], [a, b, c, e]]), best, opposite=True)
+    if best is None or best[0] <= worst_t * (1 + _GAIN) + _GAIN:
+        return False
+    _, old, new = best
+    mesh.replace(old, new, int(mesh.refs[t]))
+    return True
+
+
+def _better(mesh: _Mesh, old: np.ndarray, new: np.ndarray, best, *, opposite: bool = False):
+    """``(score, old, new)`` if replacing tets ``old`` by ``new`` (oriented here) tiles the same region and scores
+    above both the old tets and ``best``; else ``best``.  ``opposite``: the two new tets must have opposite signs
+    (a 3-2 flip); otherwise all the same sign (a 2-3 flip)."""
+    volumes = tet_volumes(mesh.points, new)
+    if np.any(volumes == 0):
+        return best
+    signs = np.sign(volumes)
+    if (opposite and signs[0] == signs[1]) or (not opposite and np.any(signs != signs[0])):
+        return best
+    new = np.where((volumes < 0)[:, None], new[:, [1, 0, 2, 3]], new)
+    total = tet_volumes(mesh.points, mesh.tets[old]).sum()
+    if abs(np.abs(volumes).sum() - total) > _TILE * total:
+        return best
+    probe = np.arange(mesh.count, mesh.count + len(new))  # spare rows, not alive
+    mesh.tets[probe] = new
+    score = mesh.scores(probe).min()
+    old_score = mesh.scores(old).min()
+    if score > old_score * (1 + _GAIN) + _GAIN and (best is None or score > best[0]):
+        return score, old, new
+    return best

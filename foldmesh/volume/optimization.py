@@ -32,7 +32,7 @@ from foldmesh.tol import OPTIMIZED_VOLUME, VERTEX_SLACK
 from foldmesh.volume import mmg_worker
 from foldmesh.volume.checks import TET_EDGES
 from foldmesh.volume.child import run_worker
-from foldmesh.volume.improve import improve_tets
+from foldmesh.volume.improve import REPAIR_RADIUS_EDGE, improve_tets, tet_scores
 from foldmesh.volume.volume_mesh import VolumeMesh
 
 __all__ = ["optimize", "Optimized", "OPTIMIZERS", "face_pairs"]
@@ -43,6 +43,9 @@ log = logging.getLogger(__name__)
 OPTIMIZERS = MODEL_OPTIMIZERS
 #: Tetrahedron faces, face k opposite vertex k, outward for a positive tetrahedron.
 _TET_FACES = np.array([[1, 2, 3], [0, 3, 2], [0, 1, 3], [0, 2, 1]])
+#: Layers of neighbouring tetrahedra (sharing a vertex) given to MMG around each tetrahedron that misses a bound:
+#: MMG needs room to swap and move; two layers reach the quality of MMG on the whole mesh (measured on the demos).
+REGION_RINGS = 2
 #: Vertex count below which three sorted vertex ids code one int64 (n**3 < 2**63).
 _MAX_CODED = 2_097_151
 
@@ -98,40 +101,96 @@ def optimize(volume_mesh: VolumeMesh, plc: PLC, *, method: str, min_dihedral: fl
 
 
 def _mmg(vm: VolumeMesh, plc: PLC, *, min_dihedral: float, max_radius_edge: float, isolate: bool) -> VolumeMesh:
-    """MMG plus the local repair, checked; raises MeshingError naming what moved or vanished."""
+    """MMG on the region around the poor tets, then the local repair, checked; raises MeshingError if refused."""
     n = len(plc.vertices)
     faces = vm.faces
     segments = np.asarray(plc.segments, dtype=np.int64).reshape(-1, 2)
-    required = np.unique(np.concatenate([np.arange(n), faces.ravel(), segments.ravel()]))
-    edges = np.unique(np.sort(np.vstack([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]], segments]), axis=1),
-                      axis=0)
+    fixed = np.zeros(len(vm.points), dtype=bool)
+    fixed[:n] = True
+    fixed[faces.ravel()] = True
+    fixed[segments.ravel()] = True
     refs = np.round(vm.attributes).astype(np.int64)
+    aim = max(max_radius_edge, REPAIR_RADIUS_EDGE)
+    region = _grow(vm.tets, tet_scores(vm.points, vm.tets, min_dihedral=min_dihedral, max_radius_edge=aim) < 1.0,
+                   rings=REGION_RINGS)
+    points, tets, out_refs = vm.points, vm.tets, refs
+    if region.any():
+        points, tets, out_refs = _mmg_region(vm, region, refs, fixed, segments, isolate=isolate)
+    free = np.ones(len(points), dtype=bool)
+    free[:len(fixed)] = ~fixed
+    points, tets, out_refs = improve_tets(points, tets, out_refs, free, min_dihedral=min_dihedral,
+                                          max_radius_edge=max_radius_edge, keep_faces=faces, keep_edges=segments)
+    used = np.zeros(len(points), dtype=bool)
+    used[tets.ravel()] = True
+    used[:len(fixed)] |= fixed
+    new_index = np.cumsum(used) - 1
+    points, tets = points[used], new_index[tets]
+    new_faces, new_segments = new_index[faces], new_index[segments]
+    kept_ids = np.flatnonzero(fixed)
+    if not np.array_equal(points[new_index[kept_ids]], vm.points[kept_ids]):
+        moved = int(np.sum(np.any(points[new_index[kept_ids]] != vm.points[kept_ids], axis=1)))
+        raise MeshingError(f"{moved} vertices of marked triangles, PLC vertices or well nodes moved")
+    face_tets = _check(vm, refs, points, tets, out_refs, faces, new_faces, new_segments)
+    return VolumeMesh(points, tets, out_refs.astype(float), new_faces, vm.face_markers, face_tets)
+
+
+def _grow(tets: np.ndarray, selected: np.ndarray, *, rings: int) -> np.ndarray:
+    """``selected`` tets plus ``rings`` layers of the tets that share a vertex with them, as a mask."""
+    region = selected.copy()
+    for _ in range(rings):
+        touched = np.zeros(int(tets.max(initial=-1)) + 1, dtype=bool)
+        touched[tets[region].ravel()] = True
+        region = touched[tets].any(axis=1)
+    return region
+
+
+def _mmg_region(vm: VolumeMesh, region: np.ndarray, refs: np.ndarray, fixed: np.ndarray, segments: np.ndarray, *,
+                isolate: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """MMG on the tets of ``region``, its boundary and every marked face or well edge in it required.
+
+    Returns the whole mesh: points (the input's, then MMG's new vertices), tets (those outside the region, then
+    MMG's) and their compartments.  Raises MeshingError if MMG moved or lost a vertex it had to keep.
+    """
+    sub = vm.tets[region]
+    ids = np.unique(sub)  # local vertex k is global ids[k]
+    local = np.searchsorted(ids, sub)
+    unique, pairs = face_pairs(local)
+    marked = np.all(np.isin(vm.faces, ids), axis=1)
+    marked_local = np.searchsorted(ids, vm.faces[marked])
+    inside = _lookup(unique, pairs, marked_local)
+    keep_marked = np.all(inside >= 0, axis=1)  # marked faces with the region on both sides
+    triangles = np.vstack([unique[pairs[:, 1] < 0], marked_local[keep_marked]])
+    markers = np.concatenate([np.zeros(int(np.sum(pairs[:, 1] < 0)), np.int64), vm.face_markers[marked][keep_marked]])
+    triangles, first = np.unique(np.sort(triangles, axis=1), axis=0, return_index=True)
+    markers = markers[first]
+    seg = segments[np.all(np.isin(segments, ids), axis=1)]
+    seg_local = np.searchsorted(ids, seg)
+    required = np.unique(np.concatenate([triangles.ravel(), np.flatnonzero(fixed[ids]), seg_local.ravel()]))
+    edges = np.unique(np.sort(np.vstack([triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [2, 0]],
+                                         seg_local]), axis=1), axis=0)
     # Centred, like TetGen's input: MMG rescales to a unit box, and offsets waste digits.
     center = 0.5 * (vm.points.min(axis=0) + vm.points.max(axis=0))
-    inputs = {"points": vm.points - center, "tets": vm.tets, "refs": refs, "faces": faces,
-              "markers": vm.face_markers, "edges": edges, "required": required,
-              "frozen": _tets_on_edges(vm.tets, len(vm.points), segments)}
+    inputs = {"points": vm.points[ids] - center, "tets": local, "refs": refs[region], "faces": triangles,
+              "markers": markers, "edges": edges, "required": required,
+              "frozen": _tets_on_edges(local, len(ids), seg_local)}
     if isolate:
         out = run_worker("foldmesh.volume.mmg_worker", inputs, mesher="MMG", hint=(
             'use [mesh] optimize = "none" (or "tetgen") to keep TetGen\'s mesh'))
     else:
         out = mmg_worker.run(**inputs)
-    points, tets, out_refs = out["points"] + center, out["tets"], out["refs"]
-    old_to_new, new_to_old = _renumber(vm.points, required, points, n)
-    points, tets = points[new_to_old], old_to_new[tets]
-    # Input vertex required[k] is now vertex k (the PLC's vertices keep their indices).
-    new_faces, new_segments = np.searchsorted(required, faces), np.searchsorted(required, segments)
-    free = np.ones(len(points), dtype=bool)
-    free[:len(required)] = False
-    points, tets, kept = improve_tets(points, tets, free, min_dihedral=min_dihedral, max_radius_edge=max_radius_edge)
-    out_refs = out_refs[kept]
-    used = np.zeros(len(points), dtype=bool)
-    used[tets.ravel()] = True
-    used[:len(required)] = True
-    new_index = np.cumsum(used) - 1
-    points, tets = points[used], new_index[tets]
-    face_tets = _check(vm, refs, points, tets, out_refs, faces, new_faces, new_segments)
-    return VolumeMesh(points, tets, out_refs.astype(float), new_faces, vm.face_markers, face_tets)
+    out_points = out["points"] + center
+    found = _match(vm.points[ids[required]], out_points)
+    if np.any(found < 0):
+        raise MeshingError(f"MMG lost or moved {int(np.sum(found < 0))} of the {len(required)} vertices it had to "
+                           "keep")
+    # MMG's vertices -> global ids: kept ones go back to their own id (and exact coordinates), new ones follow.
+    to_global = np.full(len(out_points), -1, dtype=np.int64)
+    to_global[found] = ids[required]
+    new = np.flatnonzero(to_global < 0)
+    to_global[new] = len(vm.points) + np.arange(len(new))
+    points = np.vstack([vm.points, out_points[new]])
+    tets = np.vstack([vm.tets[~region], to_global[out["tets"]]])
+    return points, tets, np.concatenate([refs[~region], out["refs"]])
 
 
 def _tets_on_edges(tets: np.ndarray, n: int, segments: np.ndarray) -> np.ndarray:
@@ -142,32 +201,6 @@ def _tets_on_edges(tets: np.ndarray, n: int, segments: np.ndarray) -> np.ndarray
     codes = edges[..., 0] * n + edges[..., 1]
     seg = np.sort(segments, axis=1)
     return np.flatnonzero(np.isin(codes, seg[:, 0] * n + seg[:, 1]).any(axis=1))
-
-
-def _renumber(before: np.ndarray, required: np.ndarray, after: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
-    """Put the required vertices back at their input index and exact coordinates, the others after them.
-
-    Returns ``(old -> new index, new -> old index)`` for MMG's output; ``after`` gets the exact coordinates.
-    Raises MeshingError when a required vertex is missing or moved by more than round-off.
-    """
-    found = _match(before[required], after)
-    scale = np.ptp(before, axis=0).max()
-    if np.any(found < 0):
-        raise MeshingError(f"MMG lost or moved {int(np.sum(found < 0))} of the {len(required)} vertices it had to keep")
-    moved = np.abs(after[found] - before[required]).max(initial=0.0)
-    if moved > VERTEX_SLACK * scale:
-        raise MeshingError(f"MMG moved a vertex it had to keep by {moved:.3g}")
-    after[found] = before[required]
-    # Required vertices take indices 0..len(required)-1 in their input order; others follow in MMG's order.
-    old_to_new = np.full(len(after), -1, dtype=np.int64)
-    old_to_new[found] = np.arange(len(required))
-    rest = np.flatnonzero(old_to_new < 0)
-    old_to_new[rest] = len(required) + np.arange(len(rest))
-    new_to_old = np.empty(len(after), dtype=np.int64)
-    new_to_old[old_to_new] = np.arange(len(after))
-    if not np.array_equal(required[:n], np.arange(n)):
-        raise MeshingError("the PLC's vertices are not the first vertices of the volume mesh")
-    return old_to_new, new_to_old
 
 
 def _match(wanted: np.ndarray, pool: np.ndarray) -> np.ndarray:

@@ -115,31 +115,33 @@ def test_same_input_gives_the_same_mesh(meshed):
 
 @pytest.mark.parametrize("damage", ["lost", "moved"])
 def test_a_single_lost_or_moved_marked_triangle_is_refused(meshed, damage, monkeypatch):
-    """If MMG lost one marked triangle (or moved one of its vertices), the TetGen mesh is kept with a warning."""
+    """If one marked triangle vanished (two coplanar wall triangles re-split along the other diagonal: volumes
+    unchanged) or one of its vertices moved, the TetGen mesh is kept with a warning."""
     plc, tetra, _ = meshed
-    from foldmesh.volume import mmg_worker
+    from foldmesh.volume import optimization
 
-    real = mmg_worker.run
+    real = optimization.improve_tets
 
-    def broken(**inputs):
-        out = real(**inputs)
+    def broken(points, tets, refs, free, **kw):
+        points, tets, refs = real(points, tets, refs, free, **kw)
         if damage == "moved":
-            out["points"] = out["points"].copy()
-            out["points"][int(inputs["faces"][0, 0])] += 1e-3
+            points = points.copy()
+            points[int(tetra.faces[0, 0])] += 1e-3
         else:
-            out["tets"] = _flip_one_marked_triangle(out["points"], out["tets"], inputs["faces"])
-        return out
+            tets = _flip_one_marked_triangle(points, tets, tetra.faces)
+        return points, tets, refs
 
-    monkeypatch.setattr(mmg_worker, "run", broken)
+    monkeypatch.setattr(optimization, "improve_tets", broken)
     result = optimize(tetra, plc, method="mmg", min_dihedral=10.0, max_radius_edge=1.2, isolate=False)
     assert result.method == "none (fallback)" and result.mesh is tetra
     assert len(result.warnings) == 1 and "TetGen's mesh kept" in result.warnings[0]
+    assert ("moved" if damage == "moved" else "no longer faces") in result.warnings[0]
 
 
 def _flip_one_marked_triangle(points, tets, faces):
-    """Swap the diagonal shared by two coplanar bottom triangles inside the tets: a 4-4 flip is not possible
-    without the apexes, so re-cone both tets onto the other diagonal (the marked triangles vanish)."""
-    bottom = np.flatnonzero(np.all(points[faces][:, :, 2] <= points[:, 2].min() + 1e-12, axis=1))
+    """Two bottom-wall triangles (z = 0) that share an edge and whose tets share the apex, re-split along the
+    other diagonal of their quad: the same volume, but both marked triangles are gone."""
+    bottom = np.flatnonzero(np.all(points[faces][:, :, 2] == 0.0, axis=1))
     keys = tet_face_keys(tets)
     owner = np.tile(np.arange(len(tets)), 4)
     lookup = {tuple(k): int(o) for k, o in zip(keys.tolist(), owner.tolist())}
@@ -147,18 +149,18 @@ def _flip_one_marked_triangle(points, tets, faces):
         for j in bottom.tolist():
             shared = set(faces[i]) & set(faces[j])
             if i < j and len(shared) == 2:
-                a, b = sorted(shared)
-                c, d = (set(faces[i]) - shared).pop(), (set(faces[j]) - shared).pop()
                 ti, tj = lookup[tuple(sorted(faces[i]))], lookup[tuple(sorted(faces[j]))]
-                if set(tets[ti]) - set(faces[i]) == set(tets[tj]) - set(faces[j]):
-                    apex = (set(tets[ti]) - set(faces[i])).pop()
+                apex = set(tets[ti]) - set(faces[i])
+                if apex == set(tets[tj]) - set(faces[j]):
+                    a, b = sorted(shared)
+                    c, d = (set(faces[i]) - shared).pop(), (set(faces[j]) - shared).pop()
                     out = tets.copy()
-                    out[ti], out[tj] = [a, c, d, apex], [b, c, d, apex]
-                    flip = tet_volumes(points, out[[ti, tj]]) < 0
-                    out[np.array([ti, tj])[flip], :2] = out[np.array([ti, tj])[flip], 1::-1]
+                    out[ti], out[tj] = [a, c, d, apex.pop()], [b, c, d, list(set(tets[tj]) - set(faces[j]))[0]]
+                    for t in (ti, tj):
+                        if tet_volumes(points, out[t:t + 1])[0] < 0:
+                            out[t, :2] = out[t, 1::-1]
                     return out
-    # No two bottom triangles share an apex: drop one tet (the triangle is then not a face of two tets or one).
-    return np.delete(tets, lookup[tuple(sorted(faces[bottom[0]]))], axis=0)
+    raise AssertionError("no two bottom triangles share an apex")
 
 
 def test_method_none_and_tetgen_return_the_mesh_unchanged(meshed):
@@ -188,12 +190,13 @@ def test_repair_never_lowers_the_worst_score_and_keeps_the_volume(seed, jitter):
     if not keep.all():
         moved = points  # a perturbation that inverts a tet is not a mesh; repair the unperturbed one
     before = tet_scores(moved, tets, min_dihedral=30.0, max_radius_edge=2.0).min()
-    out_points, out_tets, kept = improve_tets(moved, tets, interior, min_dihedral=30.0, max_radius_edge=2.0)
+    out_points, out_tets, refs = improve_tets(moved, tets, np.zeros(len(tets), int), interior, min_dihedral=30.0,
+                                              max_radius_edge=2.0)
     np.testing.assert_array_equal(out_points[~interior], moved[~interior])
     assert tet_volumes(out_points, out_tets).min() > 0
     assert tet_volumes(out_points, out_tets).sum() == pytest.approx(1.0, rel=1e-12)
     assert tet_scores(out_points, out_tets, min_dihedral=30.0, max_radius_edge=2.0).min() >= before - 1e-12
-    assert len(kept) == len(out_tets)
+    assert len(refs) == len(out_tets)
 
 
 def test_mesh_options_validate_optimize_and_min_dihedral():

@@ -1,0 +1,109 @@
+"""Element quality: TetGen alone, TetGen + MMG + repair, and TetGen's own optimisation, in one run.
+
+``python benchmarks/bench_quality.py [--lengths 100 50 35] [--demos NAME ...]`` (also part of
+``./run.sh bench``).  For every demo and refine length it meshes the PLC once with TetGen (timed), optimises that
+mesh with ``optimize = "mmg"`` (timed), and meshes it again with TetGen's own optimisation (``optimize =
+"tetgen"``: ``q<ratio>/<min_dihedral>O10/7``, timed), and prints one table: tets, TetGen's time, the optimisation's
+time and their ratio, and min dihedral / max radius-edge for the three meshes.  Run heavy sizes with
+``nice -n 10``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from foldmesh import volume  # noqa: E402
+from foldmesh.datasets import DEMOS  # noqa: E402
+from foldmesh.geometry.quality import dihedral_angles, radius_edge_ratio  # noqa: E402
+from foldmesh.pipeline import mesh  # noqa: E402
+
+COLUMNS = ["demo", "refine", "tets", "tetgen_s", "mmg_s", "mmg/tetgen", "tets_mmg", "dih_tetgen", "dih_mmg",
+           "re_tetgen", "re_mmg", "tetgenO_s", "dih_tetgenO", "re_tetgenO", "fallback"]
+
+
+def _quality(points, tets) -> tuple[float, float]:
+    return float(dihedral_angles(points, tets).min()), float(radius_edge_ratio(points, tets).max())
+
+
+def _demo(name: str, length: float):
+    # The fracture demo lives in a 150 m box: its lengths are a quarter of the others'.
+    kwargs = {"refine_length": length / 4 if name == "fracture_well" else length}
+    if name == "anticline_fault":
+        kwargs["points_per_surface"] = int(1500 * (100.0 / length) ** 2)
+    return DEMOS[name][1](**kwargs)[0]
+
+
+def run_one(name: str, length: float) -> dict:
+    """One row: the PLC of the demo at ``length``, meshed and optimised both ways."""
+    captured = {}
+    real_mesh, real_opt = volume.mesh_volume, volume.optimize_volume
+
+    def timed_mesh(plc, options, **kw):
+        start = time.perf_counter()
+        out = real_mesh(plc, options, **kw)
+        captured.setdefault("tetgen_s" if options.optimize != "tetgen" else "tetgenO_s", time.perf_counter() - start)
+        return out
+
+    def timed_opt(vm, plc, options, **kw):
+        start = time.perf_counter()
+        out = real_opt(vm, plc, options, **kw)
+        if options.optimize == "mmg":
+            captured.update(mmg_s=time.perf_counter() - start, before=_quality(vm.points, vm.tets),
+                            fallback=out.method != "mmg", tets=len(vm.tets))
+        return out
+
+    volume.mesh_volume, volume.optimize_volume = timed_mesh, timed_opt
+    try:
+        model = _demo(name, length)
+        optimised = mesh(model)
+        tetgen_own = mesh(replace(model, mesh=replace(model.mesh, optimize="tetgen")))
+    finally:
+        volume.mesh_volume, volume.optimize_volume = real_mesh, real_opt
+    dih_mmg, re_mmg = _quality(optimised.points, optimised.tets)
+    dih_o, re_o = _quality(tetgen_own.points, tetgen_own.tets)
+    return {"demo": name, "refine": model.mesh.refine_length, "tets": captured["tets"], "tetgen_s": captured["tetgen_s"],
+            "mmg_s": captured["mmg_s"], "mmg/tetgen": captured["mmg_s"] / captured["tetgen_s"],
+            "tets_mmg": len(optimised.tets), "dih_tetgen": captured["before"][0], "dih_mmg": dih_mmg,
+            "re_tetgen": captured["before"][1], "re_mmg": re_mmg, "tetgenO_s": captured["tetgenO_s"],
+            "dih_tetgenO": dih_o, "re_tetgenO": re_o, "fallback": str(captured["fallback"])}
+
+
+def print_table(rows: list[dict]) -> None:
+    print("\nelement quality: TetGen, TetGen + MMG + repair, TetGen -O (times in s, dihedral in degrees)")
+    widths = [max(len(c), 9) for c in COLUMNS]
+    print("  ".join(c.rjust(w) for c, w in zip(COLUMNS, widths)))
+    for row in rows:
+        cells = [(f"{row[c]:.3g}" if isinstance(row[c], float) else str(row[c])).rjust(w)
+                 for c, w in zip(COLUMNS, widths)]
+        print("  ".join(cells))
+
+
+def run(lengths=(100.0, 50.0, 35.0), demos=tuple(DEMOS)) -> list[dict]:
+    rows = []
+    for length in lengths:
+        for name in demos:
+            row = run_one(name, length)
+            rows.append(row)
+            print(f"  {name} at {length:g}: {row['tets_mmg']} tets, TetGen {row['tetgen_s']:.2f} s, "
+                  f"optimisation {row['mmg_s']:.2f} s", flush=True)
+    print_table(rows)
+    return rows
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--lengths", type=float, nargs="+", default=[100.0, 50.0, 35.0])
+    parser.add_argument("--demos", nargs="+", default=list(DEMOS))
+    args = parser.parse_args(argv)
+    run(tuple(args.lengths), tuple(args.demos))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
