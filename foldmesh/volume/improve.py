@@ -45,6 +45,11 @@ _GAIN = 1e-9
 _TILE = 1e-9
 #: Fractions of the way towards a smoothing target that are tried, longest first.
 _STEPS = (1.0, 0.5, 0.25)
+#: Compass search steps, as fractions of the mean distance to the neighbours, coarse to fine.
+_COMPASS = (0.1, 0.03)
+_DIRECTIONS = np.vstack([np.eye(3), -np.eye(3)])
+#: Most successful compass moves per step size (each raises the worst score around the vertex).
+_COMPASS_ROUNDS = 20
 
 
 def tet_scores(points: np.ndarray, tets: np.ndarray, *, min_dihedral: float, max_radius_edge: float) -> np.ndarray:
@@ -241,6 +246,18 @@ def _smooth(mesh: _Mesh, v: int) -> bool:
             new = mesh.scores(ids).min()
             if new > best_score:
                 best, best_score = points[v].copy(), new
+    # Then a compass search around the best position so far (the targets miss caps whose apex must move sideways).
+    spacing = np.linalg.norm(points[ring] - here, axis=1).mean()
+    centre = here if best is None else best
+    for fraction in _COMPASS:
+        moved, rounds = True, 0
+        while moved and rounds < _COMPASS_ROUNDS:
+            moved, rounds = False, rounds + 1
+            for direction in _DIRECTIONS:
+                points[v] = centre + fraction * spacing * direction
+                new = mesh.scores(ids).min()
+                if new > best_score:
+                    best, best_score, centre, moved = points[v].copy(), new, points[v].copy(), True
     points[v] = here if best is None else best
     return best is not None
 

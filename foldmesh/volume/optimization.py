@@ -44,8 +44,9 @@ OPTIMIZERS = MODEL_OPTIMIZERS
 #: Tetrahedron faces, face k opposite vertex k, outward for a positive tetrahedron.
 _TET_FACES = np.array([[1, 2, 3], [0, 3, 2], [0, 1, 3], [0, 2, 1]])
 #: Layers of neighbouring tetrahedra (sharing a vertex) given to MMG around each tetrahedron that misses a bound:
-#: MMG needs room to swap and move; two layers reach the quality of MMG on the whole mesh (measured on the demos).
-REGION_RINGS = 2
+#: MMG needs room to swap and move: with two layers some caps stay at the region's edge (radius-edge up to 2.4 on the
+#: demos at refine 100), with three the repair after it meets both goals on every demo; the whole mesh costs 1.5x.
+REGION_RINGS = 3
 #: Vertex count below which three sorted vertex ids code one int64 (n**3 < 2**63).
 _MAX_CODED = 2_097_151
 
@@ -228,7 +229,7 @@ def _check(vm: VolumeMesh, refs: np.ndarray, points: np.ndarray, tets: np.ndarra
     if np.any(face_tets[:, 0] < 0):
         raise MeshingError(f"{int(np.sum(face_tets[:, 0] < 0))} of the {len(faces)} marked triangles are no longer "
                            "faces of the mesh")
-    sides_before = _lookup(*face_pairs(vm.tets), old_faces)
+    sides_before = vm.face_tets
     ref_of = lambda r, t: np.where(t >= 0, r[np.maximum(t, 0)], -1)  # noqa: E731
     b = np.sort(np.column_stack([ref_of(refs, sides_before[:, 0]), ref_of(refs, sides_before[:, 1])]), axis=1)
     a = np.sort(np.column_stack([ref_of(out_refs, face_tets[:, 0]), ref_of(out_refs, face_tets[:, 1])]), axis=1)
@@ -252,33 +253,40 @@ def _check(vm: VolumeMesh, refs: np.ndarray, points: np.ndarray, tets: np.ndarra
 
 
 def face_pairs(tets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Unique faces (f, 3, sorted vertex ids) of (m, 4) tets and the two tets of each (f, 2), -1 on the hull.
+    """Unique faces (f, 3, sorted vertex ids, in lexicographic order) of (m, 4) tets and the two tets of each
+    (f, 2), -1 on the hull.
 
     Raises MeshingError if a face is shared by more than two tetrahedra.
     """
     faces = np.sort(tets[:, _TET_FACES].reshape(-1, 3), axis=1)
-    owners = np.repeat(np.arange(len(tets)), 4)
-    unique, first, inverse, counts = np.unique(faces, axis=0, return_index=True, return_inverse=True,
-                                               return_counts=True)
+    codes = _codes(faces, int(tets.max(initial=-1)) + 1)
+    order = np.argsort(codes, kind="stable")
+    sorted_codes = codes[order]
+    starts = np.flatnonzero(np.concatenate([[True], sorted_codes[1:] != sorted_codes[:-1]]))
+    counts = np.diff(np.concatenate([starts, [len(codes)]]))
     if np.any(counts > 2):
         raise MeshingError("the optimised mesh is not face-manifold (a face shared by three tetrahedra)")
-    order = np.argsort(inverse.reshape(-1), kind="stable")
-    starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
-    pair = np.full((len(unique), 2), -1, dtype=np.int64)
-    pair[:, 0] = owners[order[starts]]
+    owners = order // 4
+    pair = np.full((len(starts), 2), -1, dtype=np.int64)
+    pair[:, 0] = owners[starts]
     two = counts == 2
-    pair[two, 1] = owners[order[starts[two] + 1]]
-    return unique, pair
+    pair[two, 1] = owners[starts[two] + 1]
+    return faces[order[starts]], pair
+
+
+def _codes(rows: np.ndarray, n: int) -> np.ndarray:
+    """One int64 per sorted vertex triple (lexicographic order is code order)."""
+    if n >= _MAX_CODED:
+        raise MeshingError(f"the mesh has {n} vertices, more than the face lookup codes ({_MAX_CODED})")
+    rows = rows.astype(np.int64)
+    return (rows[:, 0] * n + rows[:, 1]) * n + rows[:, 2]
 
 
 def _lookup(unique: np.ndarray, pairs: np.ndarray, faces: np.ndarray, *, present_only: bool = False) -> np.ndarray:
     """The tets of each of ``faces`` (-1, -1 where it is not a face); with ``present_only`` the rows found."""
     key = np.sort(faces, axis=1)
     n = max(int(unique.max(initial=0)), int(key.max(initial=0))) + 1
-    if n >= _MAX_CODED:
-        raise MeshingError(f"the mesh has {n} vertices, more than the face lookup codes ({_MAX_CODED})")
-    code_u = (unique[:, 0] * n + unique[:, 1]) * n + unique[:, 2]
-    code_f = (key[:, 0] * n + key[:, 1]) * n + key[:, 2]
+    code_u, code_f = _codes(unique, n), _codes(key, n)
     at = np.clip(np.searchsorted(code_u, code_f), 0, max(len(code_u) - 1, 0))
     hit = (code_u[at] == code_f) if len(code_u) else np.zeros(len(code_f), bool)
     if present_only:
