@@ -285,3 +285,23 @@ def test_names_are_field_data(demo_run):
         assert volume.field_data[f"Material:{m['name']}"].tolist() == [m["material_id"]]
     for s in summary["surfaces"]:
         assert surfaces.field_data[f"Surface:{s['name']}"].tolist() == [s["marker"]]
+
+
+def test_bound_warnings_name_each_missed_bound():
+    met = {"bound": 10.0, "worst": 12.0, "beyond": 0, "met": True}
+    missed = {"bound": 1.2, "worst": 1.99, "beyond": 431, "met": False}
+    summary = {"quality": {"bounds_met": {"min_dihedral_deg": met, "max_radius_edge": missed, "all_met": False}}}
+    assert cli.bound_warnings(summary) == ["max radius-edge ratio bound 1.2 missed: worst 1.99, 431 tetrahedra above "
+                                           "it (summary.json quality.bounds_met)"]
+    both = {"quality": {"bounds_met": {"min_dihedral_deg": {**met, "worst": 4.2, "beyond": 3, "met": False},
+                                       "max_radius_edge": missed, "all_met": False}}}
+    assert [line.split(" bound")[0] for line in cli.bound_warnings(both)] == ["min dihedral angle",
+                                                                              "max radius-edge ratio"]
+    assert cli.bound_warnings({"quality": {}}) == []
+
+
+def test_unknown_optimize_value_is_refused(tmp_path, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["mesh", str(_write_model(tmp_path)), "-o", str(tmp_path / "out"), "--optimize", "fast"])
+    assert exc.value.code == 2 and "--optimize" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
