@@ -72,7 +72,9 @@ def _row(bound: str, unit: str, asked: float, measured: float, worse: int) -> di
 
 def _written_row(name: str, value) -> dict:
     if isinstance(value, dict):
+        # The meshing run writes bound / worst / beyond / met (foldmesh.geometry.quality.bounds_met).
         return {"bound": name, "unit": str(value.get("unit", "–")), "asked": value.get("asked", value.get("bound")),
-                "measured": value.get("measured", value.get("value")), "met": bool(value.get("met", False)),
-                "worse": value.get("worse", value.get("count", ""))}
+                "measured": value.get("measured", value.get("worst", value.get("value"))),
+                "met": bool(value.get("met", False)),
+                "worse": value.get("worse", value.get("beyond", value.get("count", "")))}
     return {"bound": name, "unit": "–", "asked": "", "measured": "", "met": bool(value), "worse": ""}
