@@ -43,11 +43,13 @@ def quality_bounds(options: dict, mesh: TetMesh, quality: dict[str, np.ndarray],
     written : dict, optional
         ``summary["quality"]["bounds_met"]``: shown as written when present.
     """
-    if written:
-        return [_written_row(name, value) for name, value in written.items()]
     rows = []
+    if written:
+        # As the meshing run wrote them (foldmesh.geometry.quality.bounds_met), then the bounds it does not write.
+        rows = [_written_row(_LABELS.get(name, (name, "–"))[0], value, _LABELS.get(name, (name, "–"))[1])
+                for name, value in written.items() if name != "all_met"]
     ratio = options.get("max_radius_edge")
-    if ratio is not None:
+    if ratio is not None and not (written and "max_radius_edge" in written):
         r = quality["radius_edge_ratio"]
         rows.append(_row("radius-edge ratio R / L_min of the tetrahedra, at most", "–", ratio, float(r.max()),
                          int(np.count_nonzero(r > ratio * (1 + 1e-9)))))
@@ -70,10 +72,15 @@ def _row(bound: str, unit: str, asked: float, measured: float, worse: int) -> di
             "worse": worse}
 
 
-def _written_row(name: str, value) -> dict:
+#: ``quality.bounds_met`` key -> (row label, unit).
+_LABELS = {"max_radius_edge": ("radius-edge ratio R / L_min of the tetrahedra, at most", "–"),
+           "min_dihedral_deg": ("smallest dihedral angle of the tetrahedra, at least", "°")}
+
+
+def _written_row(name: str, value, unit: str = "–") -> dict:
     if isinstance(value, dict):
         # The meshing run writes bound / worst / beyond / met (foldmesh.geometry.quality.bounds_met).
-        return {"bound": name, "unit": str(value.get("unit", "–")), "asked": value.get("asked", value.get("bound")),
+        return {"bound": name, "unit": str(value.get("unit", unit)), "asked": value.get("asked", value.get("bound")),
                 "measured": value.get("measured", value.get("worst", value.get("value"))),
                 "met": bool(value.get("met", False)),
                 "worse": value.get("worse", value.get("beyond", value.get("count", "")))}
