@@ -2,10 +2,10 @@
 
 ``python benchmarks/bench_quality.py [--lengths 100 50 35] [--demos NAME ...]`` (also part of
 ``./run.sh bench``).  For every demo and refine length it meshes the PLC once with TetGen (timed), optimises that
-mesh with ``optimize = "mmg"`` (timed), and meshes it again with TetGen's own optimisation (``optimize =
+mesh with ``optimize = "mmg"`` (timed), and meshes the same PLC again with TetGen's own optimisation (``optimize =
 "tetgen"``: ``q<ratio>/<min_dihedral>O10/7``, timed), and prints one table: tets, TetGen's time, the optimisation's
-time and their ratio, and min dihedral / max radius-edge for the three meshes.  Run heavy sizes with
-``nice -n 10``.
+time and their ratio, and min dihedral / max radius-edge for the three meshes; TetGen's own optimisation (with
+the dihedral bound) is killed after 10 times TetGen's plain time.  Run heavy sizes with ``nice -n 10``.
 """
 
 from __future__ import annotations
@@ -20,6 +20,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from foldmesh import volume  # noqa: E402
 from foldmesh.datasets import DEMOS  # noqa: E402
+from foldmesh.errors import MeshingError  # noqa: E402
+from foldmesh.geometry.sizing import max_tet_volume  # noqa: E402
 from foldmesh.geometry.quality import dihedral_angles, radius_edge_ratio  # noqa: E402
 from foldmesh.pipeline import mesh  # noqa: E402
 
@@ -39,39 +41,49 @@ def _demo(name: str, length: float):
     return DEMOS[name][1](**kwargs)[0]
 
 
-def run_one(name: str, length: float) -> dict:
-    """One row: the PLC of the demo at ``length``, meshed and optimised both ways."""
+def run_one(name: str, length: float, *, tetgen_opt_limit: float = 10.0) -> dict:
+    """One row: the demo at ``length`` meshed (TetGen timed), optimised (MMG + repair, timed), and its PLC meshed
+    again with TetGen's own optimisation (killed after ``tetgen_opt_limit`` times TetGen's plain time)."""
     captured = {}
     real_mesh, real_opt = volume.mesh_volume, volume.optimize_volume
 
     def timed_mesh(plc, options, **kw):
         start = time.perf_counter()
         out = real_mesh(plc, options, **kw)
-        captured.setdefault("tetgen_s" if options.optimize != "tetgen" else "tetgenO_s", time.perf_counter() - start)
+        captured.update(tetgen_s=time.perf_counter() - start, plc=plc, options=options)
         return out
 
     def timed_opt(vm, plc, options, **kw):
         start = time.perf_counter()
         out = real_opt(vm, plc, options, **kw)
-        if options.optimize == "mmg":
-            captured.update(mmg_s=time.perf_counter() - start, before=_quality(vm.points, vm.tets),
-                            fallback=out.method != "mmg", tets=len(vm.tets))
+        captured.update(mmg_s=time.perf_counter() - start, before=_quality(vm.points, vm.tets),
+                        fallback=out.method != "mmg", tets=len(vm.tets))
         return out
 
     volume.mesh_volume, volume.optimize_volume = timed_mesh, timed_opt
     try:
         model = _demo(name, length)
         optimised = mesh(model)
-        tetgen_own = mesh(replace(model, mesh=replace(model.mesh, optimize="tetgen")))
     finally:
         volume.mesh_volume, volume.optimize_volume = real_mesh, real_opt
     dih_mmg, re_mmg = _quality(optimised.points, optimised.tets)
-    dih_o, re_o = _quality(tetgen_own.points, tetgen_own.tets)
-    return {"demo": name, "refine": model.mesh.refine_length, "tets": captured["tets"], "tetgen_s": captured["tetgen_s"],
-            "mmg_s": captured["mmg_s"], "mmg/tetgen": captured["mmg_s"] / captured["tetgen_s"],
-            "tets_mmg": len(optimised.tets), "dih_tetgen": captured["before"][0], "dih_mmg": dih_mmg,
-            "re_tetgen": captured["before"][1], "re_mmg": re_mmg, "tetgenO_s": captured["tetgenO_s"],
-            "dih_tetgenO": dih_o, "re_tetgenO": re_o, "fallback": str(captured["fallback"])}
+    row = {"demo": name, "refine": model.mesh.refine_length, "tets": captured["tets"],
+           "tetgen_s": captured["tetgen_s"], "mmg_s": captured["mmg_s"],
+           "mmg/tetgen": captured["mmg_s"] / captured["tetgen_s"], "tets_mmg": len(optimised.tets),
+           "dih_tetgen": captured["before"][0], "dih_mmg": dih_mmg, "re_tetgen": captured["before"][1],
+           "re_mmg": re_mmg, "fallback": str(captured["fallback"])}
+    options, plc = captured["options"], captured["plc"]
+    limit = tetgen_opt_limit * captured["tetgen_s"]
+    start = time.perf_counter()
+    try:
+        own = volume.tetrahedralize(plc, max_radius_edge=options.max_radius_edge,
+                                    max_volume=options.max_volume or max_tet_volume(options.refine_length),
+                                    min_dihedral=options.min_dihedral, timeout=limit)
+        row.update(tetgenO_s=time.perf_counter() - start, **dict(zip(("dih_tetgenO", "re_tetgenO"),
+                                                                     _quality(own.points, own.tets))))
+    except MeshingError:
+        row.update(tetgenO_s=f">{limit:.0f}", dih_tetgenO="-", re_tetgenO="-")
+    return row
 
 
 def print_table(rows: list[dict]) -> None:
@@ -90,8 +102,8 @@ def run(lengths=(100.0, 50.0, 35.0), demos=tuple(DEMOS)) -> list[dict]:
         for name in demos:
             row = run_one(name, length)
             rows.append(row)
-            print(f"  {name} at {length:g}: {row['tets_mmg']} tets, TetGen {row['tetgen_s']:.2f} s, "
-                  f"optimisation {row['mmg_s']:.2f} s", flush=True)
+            print(f"  {name} at {row['refine']:g}: {row['tets']} tets, TetGen {row['tetgen_s']:.2f} s, "
+                  f"optimisation {row['mmg_s']:.2f} s, TetGen -O {row['tetgenO_s']}", flush=True)
     print_table(rows)
     return rows
 

@@ -45,6 +45,7 @@ def tetrahedralize(
     isolate: bool = True,
     snap=None,
     min_dihedral: float | None = None,
+    timeout: float | None = None,
 ) -> VolumeMesh:
     """Mesh a checked PLC with TetGen.
 
@@ -67,6 +68,8 @@ def tetrahedralize(
         the same mesh.
     min_dihedral : float, optional
         Turns on TetGen's own optimisation towards this angle (``[mesh] optimize = "tetgen"``).
+    timeout : float, optional
+        Seconds after which the child process is killed (MeshingError); with ``isolate`` only.
 
     Returns
     -------
@@ -87,7 +90,7 @@ def tetrahedralize(
     if isolate:
         result = run_worker("foldmesh.volume.tetgen_worker", inputs, mesher="TetGen", hint=(
             "a PLC that passed foldmesh.plc.check_plc can still have a near-degenerate feature — try another "
-            "refine_length, or mesher = \"tetwild\""))
+            "refine_length, or mesher = \"tetwild\""), timeout=timeout)
     else:
         result = tetgen_worker.run(**inputs)
     if len(result["tets"]) == 0:
