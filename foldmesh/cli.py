@@ -119,8 +119,6 @@ def _run(model, args) -> int:
         reporter("write", f"writing {args.output}")
         written = result.write(args.output, formats=model.export)
     _print_summary(reporter, result.summary, written, args.output)
-    for line in bound_warnings(result.summary):
-        print(f"foldmesh: warning: {line}", file=sys.stderr)
     return 0
 
 
@@ -155,7 +153,7 @@ def _print_summary(reporter: _Reporter, summary: dict, written, outdir: Path) ->
     out.print(f"radius-edge ratio max {q['radius_edge_ratio']['max']:.3g}, min dihedral "
               f"{q['min_dihedral_deg']['min']:.3g}°; stages: "
               + ", ".join(f"{k} {v:.2f} s" for k, v in summary["timings_s"].items()))
-    for w in summary["warnings"]:
+    for w in summary["warnings"] + bound_warnings(summary):
         reporter.console.print(f"[yellow]warning[/]: {w}")
     _print_written(out, written, outdir)
 

@@ -268,7 +268,9 @@ def test_progress_goes_to_stderr_and_results_to_stdout(tmp_path, capsys, monkeyp
     assert any(line.startswith("radius-edge ratio max ") and line.endswith(" s") for line in lines)
     # The model leaves the space above its horizon unseeded: that warning is on stderr, in one line.
     warning = [line for line in err.splitlines() if line.startswith("warning: ")]
-    assert warning == [f"warning: {w}" for w in summary["warnings"]] and "unit_2, bounded by" in warning[0]
+    # Then one line per quality bound missed (TetGen's default radius-edge 1.2 is, next to the surfaces).
+    assert warning == [f"warning: {w}" for w in summary["warnings"] + cli.bound_warnings(summary)]
+    assert "unit_2, bounded by" in warning[0] and "max radius-edge ratio bound 1.2 missed" in warning[-1]
     # -q silences the progress only: the results and the warning are still printed.
     assert main(["mesh", str(model), "-o", str(out_dir), "-q"]) == 0
     quiet_out, quiet_err = capsys.readouterr()

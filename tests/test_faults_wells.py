@@ -183,7 +183,7 @@ def test_demos_run_from_the_command_line(tmp_path, capsys):
     assert (tmp_path / "mesh.vtu").is_file()
     # TetGen's default radius-edge bound 1.2 is missed next to the surfaces: one warning line, even with -q.
     err = capsys.readouterr().err
-    assert "foldmesh: warning: max radius-edge ratio bound 1.2 missed" in err
+    assert "warning: max radius-edge ratio bound 1.2 missed" in err
     assert "min dihedral angle bound" not in err
     assert main(["demo", "nope", "-o", str(tmp_path / "x"), "-q"]) == 2
 

@@ -32,7 +32,8 @@ def test_readme_model_file_example(tmp_path, monkeypatch, capsys):
     exec(compile(snippets()[0], "README.md", "exec"), {"__name__": "readme"})
     lines = capsys.readouterr().out.splitlines()
     stages = [line.split(":")[0] for line in lines[:-1]]
-    assert stages == ["load", "surfaces", "intersect", "conform", "assemble", "volume", "regions", "quality"]
+    assert stages == ["load", "surfaces", "intersect", "conform", "assemble", "volume", "optimize", "regions",
+                      "quality"]
     summary = json.loads((folder / "out" / "summary.json").read_text())
     # The model's [export] formats were honoured without formats=.
     assert (folder / "out" / "mesh.msh").is_file() and summary["export"]["formats"] == ["vtu", "gmsh"]
