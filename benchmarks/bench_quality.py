@@ -96,11 +96,11 @@ def print_table(rows: list[dict]) -> None:
         print("  ".join(cells))
 
 
-def run(lengths=(100.0, 50.0, 35.0), demos=tuple(DEMOS)) -> list[dict]:
+def run(lengths=(100.0, 50.0, 35.0), demos=tuple(DEMOS), *, tetgen_opt_limit: float = 10.0) -> list[dict]:
     rows = []
     for length in lengths:
         for name in demos:
-            row = run_one(name, length)
+            row = run_one(name, length, tetgen_opt_limit=tetgen_opt_limit)
             rows.append(row)
             print(f"  {name} at {row['refine']:g}: {row['tets']} tets, TetGen {row['tetgen_s']:.2f} s, "
                   f"optimisation {row['mmg_s']:.2f} s, TetGen -O {row['tetgenO_s']}", flush=True)
@@ -112,8 +112,10 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--lengths", type=float, nargs="+", default=[100.0, 50.0, 35.0])
     parser.add_argument("--demos", nargs="+", default=list(DEMOS))
+    parser.add_argument("--tetgen-opt-limit", type=float, default=10.0,
+                        help="kill TetGen's own optimisation after this many times TetGen's plain time")
     args = parser.parse_args(argv)
-    run(tuple(args.lengths), tuple(args.demos))
+    run(tuple(args.lengths), tuple(args.demos), tetgen_opt_limit=args.tetgen_opt_limit)
     return 0
 
 
