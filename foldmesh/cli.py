@@ -1,4 +1,4 @@
-"""The ``foldmesh`` command line: ``mesh``, ``demo``, ``compare``, ``report``, ``extract`` and ``info``.
+"""The ``foldmesh`` command line: ``mesh``, ``batch``, ``demo``, ``compare``, ``report``, ``extract`` and ``info``.
 
 Each subcommand has ``add_args(parser)`` and a handler; tests call
 :func:`main` with an argument list.  Results (counts, tables, the paths
@@ -10,7 +10,8 @@ line on stderr and an exit code, never a raw traceback:
 code  meaning
 ====  ==========================================================================
 0     success
-1     ``compare``: the meshers' per-material volumes disagree
+1     ``compare``: the meshers' per-material volumes disagree; ``batch``: some
+      tasks failed (the others finished; ``batch.json`` has each one's error)
 2     ``foldmesh: error: ...``: a :class:`~foldmesh.errors.FoldmeshError` (bad
       input, a model that cannot be meshed) or a file system error
 3     ``foldmesh: internal error: ...``: a bug; the traceback is written to a
@@ -53,6 +54,9 @@ class _Reporter:
         self.status = None
 
     def __call__(self, stage: str, message: str) -> None:
+        if self.current and self.current[0] == stage:
+            self.note(message)
+            return
         self.finish()
         self.current = (stage, time.perf_counter())
         if not self.quiet:
@@ -61,6 +65,16 @@ class _Reporter:
                 self.status.start()
             else:
                 self.console.print(f"{stage}: {message}")
+
+    def note(self, message: str) -> None:
+        """News from inside the current stage (e.g. TetGen's phase): the spinner's text, or an indented line."""
+        if self.quiet:
+            return
+        stage = self.current[0]
+        if self.status is not None:
+            self.status.update(f"[bold]{stage}[/]: {message}")
+        else:
+            self.console.print(f"  {message}")
 
     def __enter__(self) -> "_Reporter":
         return self
@@ -159,6 +173,83 @@ def run_mesh(args) -> int:
     from foldmesh.model import load_model
 
     return _run(load_model(args.model), args)
+
+
+def add_batch_args(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("models", type=Path, nargs="+", metavar="MODEL", help="model files (TOML)")
+    parser.add_argument("-o", "--output", type=Path, required=True, help="output root: OUT/<task>/, OUT/batch.json")
+    parser.add_argument("-q", "--quiet", action="store_true", help="no progress output")
+    parser.add_argument("--scheduler", metavar="ADDRESS", help="a running Dask scheduler (tcp://host:port); "
+                                                               "default: a local cluster for this batch")
+    parser.add_argument("--workers", type=int, metavar="N", help="worker processes of the local cluster "
+                                                                 "(default: the number of cores)")
+    parser.add_argument("--sweep", action="append", default=[], metavar="mesh.KEY=V1,V2",
+                        help="run every model with each value of a [mesh] key (repeatable: all combinations)")
+    parser.add_argument("--realizations", type=int, default=0, metavar="N",
+                        help="N realizations of each model: surfaces with depth_sigma are perturbed")
+    parser.add_argument("--seed", type=int, default=0, help="random seed of the realizations")
+
+
+def run_batch(args) -> int:
+    """Run every task on Dask; exit code 1 when some failed."""
+    from foldmesh.batch import BATCH_FILE, parse_sweep, plan_tasks
+    from foldmesh.batch import run_batch as run
+
+    if args.workers is not None and args.workers < 1:
+        raise InputError(f"--workers {args.workers}: must be at least 1")
+    if args.scheduler and args.workers is not None:
+        raise InputError("--workers applies to the local cluster only; with --scheduler start the workers yourself "
+                         "(`dask worker ADDRESS`)")
+    if args.seed < 0:
+        raise InputError(f"--seed {args.seed}: must be an integer >= 0")
+    tasks = plan_tasks(args.models, sweeps=[parse_sweep(s) for s in args.sweep], realizations=args.realizations,
+                       seed=args.seed)
+    import distributed  # noqa: F401  (sets up its loggers on import: quieten them, or -v shows them)
+
+    logging.getLogger("distributed").setLevel(logging.INFO if args.verbose else logging.ERROR)
+    with _BatchProgress(len(tasks), args.quiet) as progress:
+        data = run(tasks, args.output, scheduler=args.scheduler, workers=args.workers, progress=progress)
+    counts = data["counts"]
+    if not args.quiet:
+        progress.console.print(f"{counts['ok']} meshed, {counts['skipped']} already done, {counts['error']} failed "
+                               f"in {data['seconds']:.1f} s on {data['workers']} worker(s); wrote "
+                               f"{args.output / BATCH_FILE}")
+    if counts["error"]:
+        print(f"foldmesh: {counts['error']} of {len(tasks)} tasks failed; see {args.output / BATCH_FILE}",
+              file=sys.stderr)
+        return 1
+    return 0
+
+
+class _BatchProgress:
+    """A progress bar over the tasks (rich), and one line per failed task."""
+
+    def __init__(self, total: int, quiet: bool):
+        from rich.console import Console
+        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+        self.console = Console(stderr=True, highlight=False)
+        self.quiet = quiet
+        self.bar = Progress(TextColumn("batch"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                            TextColumn("{task.description}"), console=self.console, disable=quiet)
+        self.task = self.bar.add_task("", total=total)
+
+    def __enter__(self) -> "_BatchProgress":
+        self.bar.start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.bar.stop()
+
+    def __call__(self, record: dict, done: int, total: int) -> None:
+        self.bar.update(self.task, completed=done, description=f"{record['name']}: {record['status']}")
+        if self.quiet:
+            return
+        if record["status"] == "error":
+            self.console.print(f"[red]error[/] {record['name']}: {record['error']}")
+        elif not self.console.is_terminal:
+            self.console.print(f"[{done}/{total}] {record['name']}: {record['status']} in {record['seconds']:.1f} s"
+                               f", {record['tets']} tets ({record['worker']})")
 
 
 def add_demo_args(parser: argparse.ArgumentParser) -> None:
@@ -308,6 +399,8 @@ def run_view(args) -> int:
 
 COMMANDS = {
     "mesh": (add_mesh_args, run_mesh, "mesh a model file"),
+    "batch": (add_batch_args, run_batch, "mesh many models (files x --sweep x --realizations) on Dask: "
+                                         "OUT/<task>/ each, OUT/batch.json"),
     "compare": (add_compare_args, run_compare, "mesh a model with TetGen and with TetWild and compare them "
                                                "(OUT/report.html, OUT/compare.json)"),
     "report": (add_report_args, run_report, "write OUT/report.html for the mesh in a `foldmesh mesh` output folder"),

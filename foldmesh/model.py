@@ -14,6 +14,8 @@ surface, well or unit, the key, the value given and what is expected, e.g.
 
 from __future__ import annotations
 
+import hashlib
+import json
 import os
 import tomllib
 from contextlib import contextmanager
@@ -39,6 +41,8 @@ __all__ = [
     "WellSpec",
     "UnitSpec",
     "Model",
+    "Realization",
+    "model_hash",
     "load_model",
     "model_from_dict",
     "export_formats",
@@ -283,7 +287,12 @@ class SurfaceSpec:
 
     ``data`` lets Python users pass a :class:`~foldmesh.datatypes.PointCloud` or
     :class:`~foldmesh.datatypes.TriSurface` instead of a file; one of
-    ``source`` and ``data`` is needed.
+    ``source`` and ``data`` is needed.  ``depth_sigma`` and
+    ``correlation_length`` (model units, both or neither) make the surface
+    uncertain: a model run as realization k (:class:`Realization`, ``foldmesh
+    batch --realizations``) moves its data vertically by a smooth random field
+    of that standard deviation and correlation length
+    (:func:`foldmesh.geometry.random_field.depth_field`).
     """
 
     name: str
@@ -297,6 +306,8 @@ class SurfaceSpec:
     smoothing: float = 0.0
     extend: bool = True
     bounded_by: tuple[str, ...] | None = None
+    depth_sigma: float | None = None
+    correlation_length: float | None = None
     data: Any = None
 
     def __post_init__(self) -> None:
@@ -319,7 +330,16 @@ class SurfaceSpec:
              unfold=_choice(label, "unfold", self.unfold, UNFOLD_METHODS),
              interpolation=_choice(label, "interpolation", self.interpolation, INTERPOLATIONS),
              refine_length=_optional_length(label, "refine_length", self.refine_length), smoothing=smoothing,
-             extend=_flag(label, "extend", self.extend), bounded_by=_names(label, "bounded_by", self.bounded_by))
+             extend=_flag(label, "extend", self.extend), bounded_by=_names(label, "bounded_by", self.bounded_by),
+             depth_sigma=_optional_length(label, "depth_sigma", self.depth_sigma, unit="standard deviation "
+                                          "(model units)"),
+             correlation_length=_optional_length(label, "correlation_length", self.correlation_length))
+        if (self.depth_sigma is None) != (self.correlation_length is None):
+            given, missing = (("depth_sigma", "correlation_length") if self.depth_sigma is not None
+                              else ("correlation_length", "depth_sigma"))
+            raise ModelError(f"{label}: {given} is given but {missing} is not; realizations perturb a surface by a "
+                             "smooth random depth field that needs both (a standard deviation and a correlation "
+                             "length, model units)")
         if self.boundary == "mesh" and (self.as_points or isinstance(self.data, PointCloud)):
             raise ModelError(f"{label}: boundary = \"mesh\" needs a triangulated source (its edges used by one "
                              "triangle are the boundary), but "
@@ -405,11 +425,31 @@ class UnitSpec:
 
 
 @dataclass(frozen=True)
+class Realization:
+    """Realization ``index`` of an ensemble drawn with ``seed``: which random depth fields perturb the surfaces.
+
+    The fields depend only on (``seed``, ``index``, surface name), so the same
+    realization gives the same mesh on any machine.
+    """
+
+    seed: int = 0
+    index: int = 0
+
+    def __post_init__(self) -> None:
+        for key in ("seed", "index"):
+            value = getattr(self, key)
+            if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or value < 0:
+                raise _fail("realization", key, value, "must be an integer >= 0")
+        _set(self, seed=int(self.seed), index=int(self.index))
+
+
+@dataclass(frozen=True)
 class Model:
     """A complete model: domain, options, surfaces, wells and units.
 
     ``domain`` may be ``None`` while the model is built or inspected; meshing
-    needs one (see :meth:`require_domain`).
+    needs one (see :meth:`require_domain`).  ``realization`` (set by ``foldmesh
+    batch --realizations``) perturbs the surfaces that declare ``depth_sigma``.
     """
 
     name: str
@@ -420,10 +460,13 @@ class Model:
     units: tuple[UnitSpec, ...] = ()
     path: Path | None = None
     export: tuple[str, ...] = ("vtu",)
+    realization: Realization | None = None
 
     def __post_init__(self) -> None:
         name = _name("[model]", self.name)
         label = f"model {name!r}"
+        if self.realization is not None and not isinstance(self.realization, Realization):
+            raise ModelError(f"{label}: realization must be a Realization, got {type(self.realization).__name__}")
         if self.domain is not None and not isinstance(self.domain, Box):
             raise ModelError(f"{label}: domain must be a Box, got {type(self.domain).__name__}")
         if not isinstance(self.mesh, MeshOptions):
@@ -491,6 +534,37 @@ class Model:
             wells=tuple(replace(w, data=move(w.data)) for w in self.wells),
             units=tuple(replace(u, seeds=tuple(tuple(np.add(p, offset)) for p in u.seeds)) for u in self.units),
         )
+
+
+def model_hash(model: Model) -> str:
+    """A SHA-256 of what the model's mesh depends on: every option, and the bytes of every source file or array.
+
+    The model file's own path and the sources' paths are left out (a copied
+    model with the same data has the same hash); ``foldmesh batch`` resumes a
+    task whose ``summary.json`` holds this hash.
+    """
+    digest = hashlib.sha256()
+
+    def feed(value):
+        if isinstance(value, Path):
+            digest.update(b"file:")
+            try:
+                digest.update(hashlib.sha256(value.read_bytes()).digest())
+            except OSError:
+                digest.update(b"unreadable")  # the run itself will fail naming the file
+            return "file"
+        if isinstance(value, np.ndarray):
+            digest.update(value.dtype.str.encode() + str(value.shape).encode() + np.ascontiguousarray(value).tobytes())
+            return "array"
+        if hasattr(value, "__dataclass_fields__"):
+            return {f.name: feed(getattr(value, f.name)) for f in fields(value)}
+        if isinstance(value, (list, tuple)):
+            return [feed(v) for v in value]
+        return value
+
+    options = {f.name: feed(getattr(model, f.name)) for f in fields(model) if f.name != "path"}
+    digest.update(json.dumps(options, sort_keys=True, default=repr).encode())
+    return digest.hexdigest()
 
 
 def _check_unique(kind: str, names: list[str]) -> None:

@@ -1,6 +1,6 @@
 """The pipeline: the only module that chains the stages.
 
-``mesh(model)`` runs load -> surfaces (boundary, unfold, fit) -> intersect ->
+``mesh(model)`` runs (compile, when numba's cache misses a kernel) -> load -> surfaces (boundary, unfold, fit) -> intersect ->
 conform -> assemble + check -> volume -> regions -> quality and returns a
 :class:`MeshResult`.  It holds no algorithm: each stage is one call of a
 stage's public function, passing typed results on.  Each stage is timed;
@@ -20,7 +20,9 @@ import numpy as np
 
 from foldmesh import plc, surface, volume
 from foldmesh.datatypes import PLC, TetMesh
+from foldmesh.geometry.jit import kernels_cached
 from foldmesh.geometry.quality import quality_summary, tet_volumes
+from foldmesh.geometry.warmup import compile_kernels
 from foldmesh.io.load import load_surface, load_well
 from foldmesh.model import Model
 from foldmesh.report.summary import build_summary
@@ -98,6 +100,10 @@ class _Timer:
         yield
         self.timings[name] = self.timings.get(name, 0.0) + time.perf_counter() - start
 
+    def notes(self, name: str) -> Callable[[str], None] | None:
+        """``message -> progress(name, message)``: news from inside stage ``name`` (``None`` without progress)."""
+        return None if self.progress is None else (lambda message: self.progress(name, message))
+
 
 def mesh(model: Model, *, progress: Progress | None = None, isolate: bool = True) -> MeshResult:
     """Mesh a model.
@@ -106,7 +112,9 @@ def mesh(model: Model, *, progress: Progress | None = None, isolate: bool = True
     ----------
     model : Model
     progress : callable, optional
-        ``progress(stage, message)`` is called at the start of every stage.
+        ``progress(stage, message)`` is called at the start of every stage, and
+        again with the same stage for news from inside it (the mesher's phases
+        and elapsed time while it runs).
     isolate : bool
         Run the volume mesher in a child process (default), so that an abort
         in it becomes a :class:`~foldmesh.errors.MeshingError`.
@@ -123,8 +131,12 @@ def mesh(model: Model, *, progress: Progress | None = None, isolate: bool = True
     origin = np.asarray(model.domain.lower, dtype=float)
     box = model.domain.shifted(-origin)
     units = tuple(replace(u, seeds=tuple(tuple(np.subtract(p, origin)) for p in u.seeds)) for u in model.units)
+    if not kernels_cached():
+        with timer.stage("compile", "compiling kernels (first run only)"):
+            compile_kernels()
     with timer.stage("load", f"reading {len(model.surfaces)} surface(s)"):
-        data = [load_surface(spec, origin=origin, tol=tol) for spec in model.surfaces]
+        data = [load_surface(spec, origin=origin, tol=tol, realization=model.realization)
+                for spec in model.surfaces]
         wells = [load_well(spec, origin=origin, tol=tol) for spec in model.wells]
     with timer.stage("surfaces", "fitting surfaces (boundary, parameter plane, interpolation)"):
         fitted = [surface.fit_surface(spec, d, model=model, box=box, origin=origin, tol=tol)
@@ -141,7 +153,7 @@ def mesh(model: Model, *, progress: Progress | None = None, isolate: bool = True
         assembled = plc.assemble_plc(pieces, sheets, network, origin=origin, tol=tol)
     mesher = volume.MESHER_NAMES[model.mesh.mesher]
     with timer.stage("volume", f"{mesher} on {len(assembled.plc.triangles)} triangles"):
-        tetra = volume.mesh_volume(assembled.plc, model.mesh, isolate=isolate, tol=tol)
+        tetra = volume.mesh_volume(assembled.plc, model.mesh, isolate=isolate, tol=tol, progress=timer.notes("volume"))
     with timer.stage("regions", "finding compartments and materials"):
         regions = volume.find_regions(tetra, units, assembled.names)
     with timer.stage("quality", "measuring element quality"):

@@ -80,13 +80,16 @@ def test_top_level_holds_only_core_pipeline_and_cli():
     assert not loose, f"modules at the package root that belong in a stage or the core: {loose}"
 
 
-#: Areas that may import any stage: the pipeline, the CLI, the package's lazy ``__init__``.
-ORCHESTRATION = ("pipeline", "cli", "__init__")
+#: Areas that may import any stage: the pipeline, the CLI, the batch runner (many runs on Dask), the package's
+#: lazy ``__init__``.  Nothing in the core or a stage imports them (the test below allows no such import).
+ORCHESTRATION = ("pipeline", "cli", "batch", "__init__")
 
 
 @pytest.mark.parametrize("module", sorted(m for m in _modules() if _area(m) not in ORCHESTRATION))
 def test_stage_imports_only_core_and_earlier_stages(module):
     area = _area(module)
+    assert area in STAGES + ("geometry", "datatypes", "errors", "tol", "model", "datasets"), (
+        f"{module}: area {area!r} is neither the core, a stage, the datasets nor orchestration; add it to a list above")
     if area in STAGES:
         allowed = set(CORE) | set(STAGES[: STAGES.index(area) + 1])
     elif area == "datasets":

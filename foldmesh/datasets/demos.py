@@ -208,6 +208,8 @@ def write_model(model: Model, directory) -> Path:
             lines.append("extend = false\n")
         if s.bounded_by is not None:
             lines.append(f"bounded_by = {list(s.bounded_by)}\n".replace("'", '"'))
+        if s.depth_sigma is not None:
+            lines.append(f"depth_sigma = {s.depth_sigma!r}\ncorrelation_length = {s.correlation_length!r}\n")
     for w in model.wells:
         path = directory / "data" / f"{w.name}.csv"
         np.savetxt(path, w.data.points, fmt="%.17g", delimiter=",", header="x,y,z", comments="")

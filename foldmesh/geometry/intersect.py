@@ -28,7 +28,7 @@ from __future__ import annotations
 import logging
 
 import numpy as np
-from numba import njit
+from foldmesh.geometry.jit import njit
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
@@ -274,7 +274,7 @@ def _candidate_chunks(tris_a: np.ndarray, tris_b: np.ndarray, tol: float, *, upp
         yield _scan_candidates(first, min(first + _CHUNK, len(tris_a)), *boxes, *grid, upper)
 
 
-@njit(cache=True)
+@njit
 def _boxes(tris, tol):
     """Lower and upper corners (m, 3) of the triangles' boxes inflated by tol."""
     lo = np.empty((len(tris), 3))
@@ -312,7 +312,7 @@ def _build_grid(lo: np.ndarray, hi: np.ndarray):
     return corner, size, dims, cell_lo, keys[starts], np.append(starts, len(keys)), ids
 
 
-@njit(cache=True)
+@njit
 def _fill_cells(cell_lo, cell_hi, dims, total):
     """Cell key and face id of each of the ``total`` (cell, face) incidences."""
     keys = np.empty(total, dtype=np.int64)
@@ -328,7 +328,7 @@ def _fill_cells(cell_lo, cell_hi, dims, total):
     return keys, ids
 
 
-@njit(cache=True)
+@njit
 def _boxes_overlap(lo_a, hi_a, a, lo_b, hi_b, b):
     for k in range(3):
         if lo_a[a, k] > hi_b[b, k] or lo_b[b, k] > hi_a[a, k]:
@@ -336,13 +336,13 @@ def _boxes_overlap(lo_a, hi_a, a, lo_b, hi_b, b):
     return True
 
 
-@njit(cache=True)
+@njit
 def _hash(key):
     key = (key ^ (key >> 31)) * 0x7FB5D329728EA185  # wraps around, as intended
     return key ^ (key >> 27)
 
 
-@njit(cache=True)
+@njit
 def _hash_table(keys):
     """Open-addressing table (power-of-two length) of the indices of the unique ``keys``."""
     size = 2
@@ -357,7 +357,7 @@ def _hash_table(keys):
     return table
 
 
-@njit(cache=True)
+@njit
 def _lookup(table, keys, key):
     """Index of ``key`` in ``keys``, or -1."""
     slot = _hash(key) & (len(table) - 1)
@@ -366,7 +366,7 @@ def _lookup(table, keys, key):
     return table[slot]
 
 
-@njit(cache=True)
+@njit
 def _scan_candidates(
     first, last, lo_a, hi_a, cell_lo_a, cell_hi_a, lo_b, hi_b, cell_lo_b, dims, keys, table, starts, ids, upper
 ):
@@ -408,7 +408,7 @@ def _scan_candidates(
 # --------------------------------------------------------------------------- narrow phase
 
 
-@njit(cache=True)
+@njit
 def _narrow_phase(tris_a, tris_b, pairs, tol):
     """Outcome (k,) int8 and segment (k, 2, 3) of each candidate pair."""
     status = np.zeros(len(pairs), dtype=np.int8)
@@ -424,32 +424,32 @@ def _narrow_phase(tris_a, tris_b, pairs, tol):
     return status, segments
 
 
-@njit(cache=True)
+@njit
 def _corner(tris, f, k):
     return (tris[f, k, 0], tris[f, k, 1], tris[f, k, 2])
 
 
-@njit(cache=True)
+@njit
 def _sub(p, q):
     return (p[0] - q[0], p[1] - q[1], p[2] - q[2])
 
 
-@njit(cache=True)
+@njit
 def _dot(p, q):
     return p[0] * q[0] + p[1] * q[1] + p[2] * q[2]
 
 
-@njit(cache=True)
+@njit
 def _cross(p, q):
     return (p[1] * q[2] - p[2] * q[1], p[2] * q[0] - p[0] * q[2], p[0] * q[1] - p[1] * q[0])
 
 
-@njit(cache=True)
+@njit
 def _scale(p, s):
     return (p[0] * s, p[1] * s, p[2] * s)
 
 
-@njit(cache=True)
+@njit
 def _unit_normal(t, tol):
     """Unit normal of triangle t, or zeros when its smallest height is not above tol."""
     normal = _cross(_sub(t[1], t[0]), _sub(t[2], t[0]))
@@ -463,7 +463,7 @@ def _unit_normal(t, tol):
     return _scale(normal, 1.0 / twice_area)
 
 
-@njit(cache=True)
+@njit
 def _plane_distances(normal, origin, t, tol):
     """Signed distances of t's corners to the plane (normal, origin), snapped to zero within tol."""
     return (
@@ -473,12 +473,12 @@ def _plane_distances(normal, origin, t, tol):
     )
 
 
-@njit(cache=True)
+@njit
 def _snap(distance, tol):
     return 0.0 if abs(distance) <= tol else distance
 
 
-@njit(cache=True)
+@njit
 def _clip_by_plane(t, d):
     """The points where triangle t meets a plane, from its corners' snapped signed distances d.
 
@@ -501,7 +501,7 @@ def _clip_by_plane(t, d):
     return p, q, count
 
 
-@njit(cache=True)
+@njit
 def _straddles(d):
     """Whether corners with snapped distances d touch the plane; False when all lie on it."""
     if d[0] == 0.0 and d[1] == 0.0 and d[2] == 0.0:
@@ -509,7 +509,7 @@ def _straddles(d):
     return min(d[0], d[1], d[2]) <= 0.0 <= max(d[0], d[1], d[2])
 
 
-@njit(cache=True)
+@njit
 def _triangle_pair(t1, t2, tol):
     """Outcome code and intersection segment (start, end) of triangles t1 and t2."""
     origin = (0.0, 0.0, 0.0)
@@ -536,7 +536,7 @@ def _triangle_pair(t1, t2, tol):
     return _SEGMENT, (p1 if s1 >= s2 else p2), (q1 if e1 <= e2 else q2)
 
 
-@njit(cache=True)
+@njit
 def _along(p, q, count, direction):
     """The ``count`` (1 or 2) points ordered along direction, with their coordinates on it."""
     if count == 1:
@@ -545,7 +545,7 @@ def _along(p, q, count, direction):
     return (p, q, s, e) if s <= e else (q, p, e, s)
 
 
-@njit(cache=True)
+@njit
 def _coplanar_overlap(t1, t2, tol):
     """Whether coplanar triangles overlap by more than tol along every separating axis."""
     normal = np.cross(t2[1] - t2[0], t2[2] - t2[0])
@@ -568,7 +568,7 @@ def _coplanar_overlap(t1, t2, tol):
     return True
 
 
-@njit(cache=True)
+@njit
 def _coplanar_overlaps_kernel(tris, pairs, tol):
     overlap = np.zeros(len(pairs), dtype=np.bool_)
     for i in range(len(pairs)):
@@ -609,7 +609,7 @@ def _unique_edges(edges: np.ndarray) -> np.ndarray:
     return np.unique(edges, axis=0) if len(edges) else edges
 
 
-@njit(cache=True)
+@njit
 def _walk(edges, n_nodes):
     """Split the graph of sorted unique edges (m, 2) into polylines.
 
@@ -651,7 +651,7 @@ def _walk(edges, n_nodes):
     return flat[: offsets[count]], offsets[: count + 1], closed[:count]
 
 
-@njit(cache=True)
+@njit
 def _trace(start, edge, edges, degree, adj_start, adjacent, visited, flat, pos):
     """Walk from node ``start`` along ``edge`` up to a node of degree != 2 or back to ``start``."""
     flat[pos] = start
@@ -668,7 +668,7 @@ def _trace(start, edge, edges, degree, adj_start, adjacent, visited, flat, pos):
         edge = adjacent[k] if adjacent[k] != edge else adjacent[k + 1]
 
 
-@njit(cache=True)
+@njit
 def _orient(flat, start, end):
     """Reverse flat[start:end] in place unless it already runs from its smaller end."""
     first, last = start, end - 1

@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
-import numba
 import numpy as np
+
+from foldmesh.geometry.jit import njit
 
 __all__ = ["segment_crossings", "clip_polyline", "polyline_segments"]
 
@@ -43,7 +44,7 @@ def clip_polyline(points: np.ndarray, closed: bool, lower, upper):
 
 
 
-@numba.njit(cache=True)
+@njit
 def _crossings(a, b, eps):
     # a: (n, 2, 2) segments, b: (m, 2, 2) segments. Returns rows (i, j, s, t) of proper or end crossings.
     out = []

@@ -11,11 +11,12 @@ import numpy as np
 
 from foldmesh.datatypes import PointCloud, Polyline, TriSurface
 from foldmesh.errors import InputError, ModelError
+from foldmesh.geometry.random_field import depth_field, field_seed
 from foldmesh.io import read, read_polyline
-from foldmesh.model import SurfaceSpec, WellSpec, check_surface_data
+from foldmesh.model import Realization, SurfaceSpec, WellSpec, check_surface_data
 from foldmesh.tol import Tolerance
 
-__all__ = ["load_surface", "load_well", "data_points"]
+__all__ = ["load_surface", "load_well", "data_points", "perturb_depths"]
 
 
 def data_points(data: PointCloud | TriSurface) -> np.ndarray:
@@ -23,8 +24,14 @@ def data_points(data: PointCloud | TriSurface) -> np.ndarray:
     return data.vertices if isinstance(data, TriSurface) else data.points
 
 
-def load_surface(spec: SurfaceSpec, *, origin, tol: Tolerance) -> PointCloud | TriSurface:
-    """The surface's data in local coordinates (``- origin``), snapped.
+def load_surface(spec: SurfaceSpec, *, origin, tol: Tolerance,
+                 realization: Realization | None = None) -> PointCloud | TriSurface:
+    """The surface's data in local coordinates (``- origin``), snapped; perturbed in a realization.
+
+    With a ``realization`` and a surface that declares ``depth_sigma``, every
+    data point moves vertically by the surface's random depth field of that
+    realization (:func:`perturb_depths`), evaluated in the local frame, so a
+    model at UTM coordinates gets the same perturbation.
 
     A TriSurface when the surface is meshed by its own triangles (``boundary``
     ``"auto"`` or ``"mesh"`` and not ``as_points``), else a cloud.  A
@@ -46,9 +53,22 @@ def load_surface(spec: SurfaceSpec, *, origin, tol: Tolerance) -> PointCloud | T
         data = PointCloud(data.vertices, spec.name)
     elif isinstance(data, TriSurface):
         data = TriSurface(data.vertices, data.faces, spec.name)
+    grid = tol.merge if isinstance(data, TriSurface) else tol.data_grid
+    local = tol.quantize(data_points(data) - origin, grid=grid)
+    if realization is not None and spec.depth_sigma is not None:
+        local = tol.quantize(perturb_depths(local, spec, realization), grid=grid)
     if isinstance(data, TriSurface):
-        return TriSurface(tol.quantize(data.vertices - origin, grid=tol.merge), data.faces, data.name)
-    return PointCloud(tol.quantize(data.points - origin, grid=tol.data_grid), data.name)
+        return TriSurface(local, data.faces, data.name)
+    return PointCloud(local, data.name)
+
+
+def perturb_depths(points: np.ndarray, spec: SurfaceSpec, realization: Realization | None) -> np.ndarray:
+    """(n, 3) points moved in z by ``spec``'s depth field of ``realization``; unchanged without either."""
+    if realization is None or spec.depth_sigma is None:
+        return points
+    shift = depth_field(points[:, :2], sigma=spec.depth_sigma, correlation_length=spec.correlation_length,
+                        seed=field_seed(realization.seed, realization.index, spec.name))
+    return points + np.column_stack([np.zeros((len(points), 2)), shift])
 
 
 def _checked(data: PointCloud | TriSurface, spec: SurfaceSpec) -> PointCloud | TriSurface:

@@ -13,7 +13,6 @@ from __future__ import annotations
 import logging
 from dataclasses import dataclass, field
 
-import numba
 import numpy as np
 
 from foldmesh.geometry.intersect import chain_segments, intersect_meshes

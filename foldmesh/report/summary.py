@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from foldmesh.boundary import points_in_loop
-from foldmesh.model import Model
+from foldmesh.model import Model, model_hash
 from foldmesh.plc.checks import triangle_areas
 from foldmesh.tol import EXTENDED_AREA
 
@@ -68,6 +68,7 @@ def build_summary(model: Model, fitted, sheets, sides: dict, network, assembled,
     return {
         "foldmesh_version": __version__,
         "model": model_dict(model),
+        "model_hash": model_hash(model),
         "counts": {"points": int(len(points)), "tets": int(len(tetra.tets)), "faces": int(len(faces)),
                    "plc_vertices": int(len(complex_.vertices)), "plc_triangles": int(len(complex_.triangles)),
                    "intersection_lines": len(network.lines), "triple_points": int(len(network.triple_points)),
@@ -118,8 +119,12 @@ def model_dict(model: Model) -> dict:
         "mesh": {k: getattr(model.mesh, k) for k in model.mesh.__dataclass_fields__},
         "surfaces": [{"name": s.name, "role": s.role, "source": str(s.source) if s.source else None,
                       "refine_length": model.refine_length(s), "interpolation": s.interpolation,
-                      "boundary": s.boundary, "unfold": s.unfold} for s in model.surfaces],
+                      "boundary": s.boundary, "unfold": s.unfold,
+                      **({"depth_sigma": s.depth_sigma, "correlation_length": s.correlation_length}
+                         if s.depth_sigma is not None else {})} for s in model.surfaces],
         "units": [{"name": u.name, "material_id": u.material_id, "seeds": [list(p) for p in u.seeds]}
                   for u in model.units],
         "export": list(model.export),
+        "realization": ({"seed": model.realization.seed, "index": model.realization.index}
+                        if model.realization else None),
     }

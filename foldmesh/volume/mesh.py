@@ -15,7 +15,7 @@ __all__ = ["mesh_volume", "MESHER_NAMES"]
 MESHER_NAMES = {"tetgen": "TetGen", "tetwild": "TetWild"}
 
 
-def mesh_volume(plc: PLC, options: MeshOptions, *, isolate: bool, tol: Tolerance):
+def mesh_volume(plc: PLC, options: MeshOptions, *, isolate: bool, tol: Tolerance, progress=None):
     """Tetrahedralize ``plc`` with TetGen (quality, markers, wells) or fTetWild (the cross-check).
 
     Parameters
@@ -27,6 +27,8 @@ def mesh_volume(plc: PLC, options: MeshOptions, *, isolate: bool, tol: Tolerance
     isolate : bool
         Run the mesher in a child process, so that an abort in it becomes a MeshingError.
     tol : Tolerance
+    progress : callable, optional
+        ``progress(message)`` while the mesher runs in its child process: its phases, or the elapsed time.
 
     Returns
     -------
@@ -34,7 +36,8 @@ def mesh_volume(plc: PLC, options: MeshOptions, *, isolate: bool, tol: Tolerance
     """
     if options.mesher == "tetwild":
         return tetrahedralize_tetwild(plc, edge_length=options.refine_length, envelope=tol.envelope_distance,
-                                      isolate=isolate, snap=tol.quantize)
+                                      isolate=isolate, snap=tol.quantize, progress=progress)
     max_volume = options.max_volume or max_tet_volume(options.refine_length)
     return tetrahedralize(plc, max_radius_edge=options.max_radius_edge, max_volume=max_volume,
-                          preserve_surfaces=options.preserve_surfaces, isolate=isolate, snap=tol.quantize)
+                          preserve_surfaces=options.preserve_surfaces, isolate=isolate, snap=tol.quantize,
+                          progress=progress)

@@ -18,14 +18,20 @@ __all__ = ["tetrahedralize", "tetgen_switches"]
 log = logging.getLogger(__name__)
 
 
-def tetgen_switches(*, max_radius_edge: float, max_volume: float | None, preserve_surfaces: bool = True) -> str:
-    """TetGen switches: PLC, quality, volume bound, regions, face-to-tet adjacency, quiet."""
+def tetgen_switches(*, max_radius_edge: float, max_volume: float | None, preserve_surfaces: bool = True,
+                    quiet: bool = False) -> str:
+    """TetGen switches: PLC, quality, volume bound, regions, face-to-tet adjacency; ``Q`` when ``quiet``.
+
+    Not quiet, TetGen prints its phases ("Refining mesh...") and counters,
+    which :func:`foldmesh.volume.child.follow` turns into progress messages;
+    the mesh is the same either way.
+    """
     switches = f"pq{max_radius_edge:.6g}"
     if max_volume is not None:
         switches += f"a{max_volume:.17g}"
     if preserve_surfaces:
         switches += "Y"
-    return switches + "AnnQ"
+    return switches + "Ann" + ("Q" if quiet else "")
 
 
 def tetrahedralize(
@@ -36,6 +42,7 @@ def tetrahedralize(
     preserve_surfaces: bool = True,
     isolate: bool = True,
     snap=None,
+    progress=None,
 ) -> VolumeMesh:
     """Mesh a checked PLC with TetGen.
 
@@ -56,6 +63,8 @@ def tetrahedralize(
         Rounds centred coordinates onto a scale-relative grid
         (:meth:`foldmesh.tol.Tolerance.quantize`), so that a translated model gives
         the same mesh.
+    progress : callable, optional
+        ``progress(message)`` with TetGen's phases while it runs (``isolate`` only).
 
     Returns
     -------
@@ -64,7 +73,7 @@ def tetrahedralize(
         value per closed compartment.
     """
     switches = tetgen_switches(max_radius_edge=max_radius_edge, max_volume=max_volume,
-                               preserve_surfaces=preserve_surfaces)
+                               preserve_surfaces=preserve_surfaces, quiet=not isolate)
     # Centre the model: TetGen's predicates are exact, but its tolerances and
     # Steiner point positions are not, and UTM offsets waste digits.
     center = 0.5 * (plc.vertices.min(axis=0) + plc.vertices.max(axis=0))
@@ -76,7 +85,7 @@ def tetrahedralize(
     if isolate:
         result = run_worker("foldmesh.volume.tetgen_worker", inputs, mesher="TetGen", hint=(
             "a PLC that passed foldmesh.plc.check_plc can still have a near-degenerate feature — try another "
-            "refine_length, or mesher = \"tetwild\""))
+            "refine_length, or mesher = \"tetwild\""), progress=progress)
     else:
         result = tetgen_worker.run(**inputs)
     if len(result["tets"]) == 0:

@@ -58,6 +58,7 @@ def tetrahedralize_tetwild(
     envelope: float,
     isolate: bool = True,
     snap=None,
+    progress=None,
     threads: int = 0,
     optimize: bool = True,
 ) -> VolumeMesh:
@@ -79,6 +80,8 @@ def tetrahedralize_tetwild(
         that changes this process's working directory while it runs.
     snap : callable, optional
         Rounds centred coordinates onto a scale-relative grid.
+    progress : callable, optional
+        ``progress(message)`` with the elapsed time while fTetWild runs (``isolate`` only; it prints nothing).
     threads : int
         fTetWild threads; 0 uses every core.
     optimize : bool
@@ -102,7 +105,7 @@ def tetrahedralize_tetwild(
     inputs = {"vertices": local, "triangles": plc.triangles, **options}
     if isolate:
         raw = run_worker("foldmesh.volume.tetwild_worker", inputs, mesher="TetWild",
-                         hint="try another refine_length, or mesher = \"tetgen\"")
+                         hint="try another refine_length, or mesher = \"tetgen\"", progress=progress)
     else:
         with tempfile.TemporaryDirectory(prefix="foldmesh-tetwild-") as tmp, contextlib.chdir(tmp):
             raw = tetwild_worker.run(**inputs)
