@@ -205,6 +205,10 @@ def test_mesh_options_normalise_numbers():
          r"surface 's': 2 point\(s\) with NaN or infinite coordinates \(first: row 3\); remove or fill"),
         ({"boundary": "mesh", "as_points": True, "data": TriSurface(np.eye(3), [[0, 1, 2]])},
          r"boundary = \"mesh\" needs a triangulated source.*as_points = true"),
+        ({"depth_sigma": -2.0, "correlation_length": 100.0}, "depth_sigma = -2.0: must be a positive standard dev"),
+        ({"depth_sigma": 2.0, "correlation_length": "far"}, "correlation_length = 'far': must be a number"),
+        ({"depth_sigma": 2.0}, "surface 's': depth_sigma is given but correlation_length is not; realizations"),
+        ({"correlation_length": 50.0}, "surface 's': correlation_length is given but depth_sigma is not"),
     ],
 )
 def test_surface_fields_are_checked(fields, match):
@@ -353,3 +357,59 @@ def test_shifted_model_moves_data_seeds_and_domain_together():
     moved = model.shifted((1e5, 2e6, 0))
     assert moved.units[0].seeds == ((100000.5, 2000000.5, 0.5),)
     assert moved.domain.lower == (1e5, 2e6, 0.0)
+
+
+# --- realizations and the content hash (foldmesh batch) ---
+
+
+def test_realization_is_checked():
+    from foldmesh.model import Realization
+
+    assert Realization(3, 2) == Realization(seed=3, index=2)
+    for bad in ({"seed": -1}, {"index": 1.5}, {"seed": True}):
+        with pytest.raises(ModelError, match="realization (seed|index) = .*: must be an integer >= 0"):
+            Realization(**bad)
+    with pytest.raises(ModelError, match="realization must be a Realization, got tuple"):
+        Model("m", (SurfaceSpec("top", data=CLOUD),), realization=(1, 2))
+
+
+def test_model_hash_follows_content_not_paths(tmp_path):
+    from foldmesh.model import Realization, load_model, model_hash
+
+    for folder in ("a", "b"):
+        (tmp_path / folder).mkdir()
+        (tmp_path / folder / "top.xyz").write_text("0 0 -5\n10 0 -5\n0 10 -4\n10 10 -6\n")
+        (tmp_path / folder / "m.toml").write_text('[model]\nname = "m"\n[domain]\nbox = [0, 0, -10, 10, 10, 0]\n'
+                                                  '[[surface]]\nname = "top"\nsource = "top.xyz"\n')
+    a, b = load_model(tmp_path / "a" / "m.toml"), load_model(tmp_path / "b" / "m.toml")
+    assert model_hash(a) == model_hash(b)  # a copy elsewhere is the same model
+    assert model_hash(replace(a, mesh=replace(a.mesh, refine_length=3.0))) != model_hash(a)
+    assert model_hash(replace(a, realization=Realization(0, 1))) != model_hash(replace(a, realization=Realization(0, 2)))
+    (tmp_path / "b" / "top.xyz").write_text("0 0 -5\n10 0 -5\n0 10 -4\n10 10 -7\n")
+    assert model_hash(b) != model_hash(a)  # the data changed
+    in_memory = Model("m", (SurfaceSpec("top", data=CLOUD),))
+    moved = Model("m", (SurfaceSpec("top", data=PointCloud(CLOUD.points + 1.0)),))
+    assert model_hash(in_memory) != model_hash(moved)
+
+
+def test_a_realization_moves_each_uncertain_surface_vertically_by_its_own_field():
+    from foldmesh.geometry.random_field import depth_field, field_seed
+    from foldmesh.io.load import load_surface
+    from foldmesh.model import Realization
+    from foldmesh.tol import Tolerance
+
+    rng = np.random.default_rng(5)
+    points = np.column_stack([rng.random((300, 2)) * 1000.0, rng.normal(-500.0, 3.0, 300)])
+    uncertain = SurfaceSpec("top", data=PointCloud(points), depth_sigma=20.0, correlation_length=300.0)
+    certain = SurfaceSpec("base", data=PointCloud(points))
+    tol = Tolerance(scale=1500.0)
+    for origin in (np.zeros(3), np.array([5.5e5, 7.8e6, -1e4])):  # UTM: the same local perturbation
+        plain = load_surface(replace(uncertain, data=PointCloud(points + origin)), origin=origin, tol=tol).points
+        moved = load_surface(replace(uncertain, data=PointCloud(points + origin)), origin=origin, tol=tol,
+                             realization=Realization(1, 4)).points
+        np.testing.assert_array_equal(moved[:, :2], plain[:, :2])
+        expected = depth_field(plain[:, :2], sigma=20.0, correlation_length=300.0, seed=field_seed(1, 4, "top"))
+        np.testing.assert_allclose(moved[:, 2] - plain[:, 2], expected, atol=2 * tol.quantum(tol.data_grid))
+        assert 5.0 < np.std(moved[:, 2] - plain[:, 2]) < 60.0
+    unchanged = load_surface(certain, origin=np.zeros(3), tol=tol, realization=Realization(1, 4)).points
+    np.testing.assert_array_equal(unchanged, load_surface(certain, origin=np.zeros(3), tol=tol).points)

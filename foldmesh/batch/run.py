@@ -27,7 +27,7 @@ import numpy as np
 
 from foldmesh import __version__
 from foldmesh.batch.tasks import Task, task_model
-from foldmesh.errors import FoldmeshError
+from foldmesh.errors import FoldmeshError, InputError
 from foldmesh.io.output import write_json
 from foldmesh.model import model_hash
 
@@ -112,14 +112,16 @@ def _client(scheduler: str | None, workers: int | None):
         try:
             client = Client(scheduler, timeout=CONNECT_TIMEOUT)
         except (OSError, TimeoutError) as exc:
-            raise FoldmeshError(f"--scheduler {scheduler}: no Dask scheduler answered within {CONNECT_TIMEOUT:g} s "
+            raise InputError(f"--scheduler {scheduler}: no Dask scheduler answered within {CONNECT_TIMEOUT:g} s "
                                 f"({exc}); start one with `dask scheduler` and give its tcp://host:port") from None
         with client:
             yield client
         return
     count = workers or os.cpu_count() or 1
+    # No dashboard; the scheduler's HTTP routes on a free port of 127.0.0.1 (not 8787, which another cluster may hold).
     with LocalCluster(n_workers=count, threads_per_worker=1, processes=True, host="127.0.0.1",
-                      dashboard_address=None, silence_logs=logging.ERROR) as cluster, Client(cluster) as client:
+                      dashboard_address=None, scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
+                      silence_logs=logging.ERROR) as cluster, Client(cluster) as client:
         yield client
 
 

@@ -9,15 +9,24 @@ import numpy as np
 import pytest
 
 from foldmesh.errors import MeshingError
+from foldmesh.volume import child
 from foldmesh.volume.child import run_worker
 from foldmesh.volume.volume_mesh import VolumeMesh
 
 WORKER = """
-    import os, sys, time
+    import ctypes, os, sys, time
     import numpy as np
     from foldmesh.volume.child import serve
 
     def run(values, mode, factor):
+        if mode == "phases":  # printed by the C library, as TetGen does
+            libc = ctypes.CDLL(None)
+            libc.printf(b"Delaunizing vertices...\\n")
+            time.sleep(factor)
+            libc.printf(b"  12 insertions, added 3 points\\n")
+            libc.printf(b"Refining mesh...\\n")
+        if mode == "silent":
+            time.sleep(factor)
         if mode == "abort":
             os.abort()
         if mode == "sleep":
@@ -58,6 +67,31 @@ def test_a_worker_past_its_timeout_is_a_meshing_error(worker):
     with pytest.raises(MeshingError, match=r"Fake did not finish within 0.5 s; fix it"):
         run_worker(worker, {"values": np.zeros(1), "mode": "sleep", "factor": 1.0}, mesher="Fake", hint="fix it",
                    timeout=0.5)
+
+
+def _timed_messages(worker, mode, pause):
+    import time
+
+    heard = []
+    run_worker(worker, {"values": np.zeros(1), "mode": mode, "factor": pause}, mesher="Fake", hint="fix it",
+               progress=lambda message: heard.append((time.monotonic(), message)))
+    return heard
+
+
+def test_phases_printed_by_the_child_arrive_while_it_runs(worker):
+    heard = _timed_messages(worker, "phases", 1.0)
+    messages = [m for _, m in heard]
+    assert messages[0].startswith("Fake: delaunizing vertices (")
+    assert messages[-1].startswith("Fake: refining mesh (")
+    # The first phase came a second before the second one: streamed, not read when the child exited.
+    assert heard[-1][0] - heard[0][0] >= 0.7
+
+
+def test_a_silent_child_is_reported_as_running_every_interval(worker, monkeypatch):
+    monkeypatch.setattr(child, "PROGRESS_INTERVAL", 0.25)
+    messages = [m for _, m in _timed_messages(worker, "silent", 1.3)]
+    assert len(messages) >= 3
+    assert all(m.startswith("Fake: running (") for m in messages)
 
 
 def test_volume_mesh_checks_its_shapes():
