@@ -21,7 +21,7 @@ import numpy as np
 from foldmesh import plc, surface, volume
 from foldmesh.datatypes import PLC, TetMesh
 from foldmesh.geometry.jit import kernels_cached
-from foldmesh.geometry.quality import quality_summary, tet_volumes
+from foldmesh.geometry.quality import measure_quality
 from foldmesh.geometry.warmup import compile_kernels
 from foldmesh.io.load import load_surface, load_well
 from foldmesh.model import Model
@@ -157,8 +157,7 @@ def mesh(model: Model, *, progress: Progress | None = None, isolate: bool = True
     with timer.stage("regions", "finding compartments and materials"):
         regions = volume.find_regions(tetra, units, assembled.names)
     with timer.stage("quality", "measuring element quality"):
-        quality = quality_summary(tetra.points, tetra.tets)
-        volumes = tet_volumes(tetra.points, tetra.tets)
+        quality, volumes = measure_quality(tetra.points, tetra.tets)
         checks = assembled.checks + volume.check_volume(volumes, box, tol, mesher=model.mesh.mesher)
         wells_report = volume.well_report(assembled.well_ids, network.wells.counts, tetra.points, tetra.tets,
                                           assembled.plc, tol)

@@ -1,10 +1,22 @@
-"""Element quality: radius-edge ratio, dihedral angles, volumes."""
+"""Element quality: radius-edge ratio, dihedral angles, volumes.
+
+The numpy functions measure one quantity each; :func:`tet_measures` computes
+the volume, radius-edge ratio and extreme dihedral angles of every
+tetrahedron in one compiled pass over both cores (what summary.json needs,
+at millions of tetrahedra).
+"""
 
 from __future__ import annotations
 
+import math
+
+import numba
 import numpy as np
 
-__all__ = ["tet_volumes", "radius_edge_ratio", "dihedral_angles", "aspect_ratio", "statistics", "quality_summary"]
+from foldmesh.geometry.jit import njit
+
+__all__ = ["tet_volumes", "radius_edge_ratio", "dihedral_angles", "aspect_ratio", "statistics", "quality_summary",
+           "tet_measures", "measure_quality"]
 
 _EDGES = np.array([[0, 1], [0, 2], [0, 3], [1, 2], [1, 3], [2, 3]])
 
@@ -73,10 +85,77 @@ def statistics(values: np.ndarray) -> dict[str, float]:
 
 def quality_summary(points: np.ndarray, tets: np.ndarray) -> dict[str, dict[str, float]]:
     """Quality statistics of a tetrahedral mesh, as stored in summary.json."""
-    dihedral = dihedral_angles(points, tets)
-    return {
-        "radius_edge_ratio": statistics(radius_edge_ratio(points, tets)),
-        "min_dihedral_deg": statistics(dihedral.min(axis=1)),
-        "max_dihedral_deg": statistics(dihedral.max(axis=1)),
-        "volume": statistics(tet_volumes(points, tets)),
-    }
+    return measure_quality(points, tets)[0]
+
+
+def measure_quality(points: np.ndarray, tets: np.ndarray) -> tuple[dict[str, dict[str, float]], np.ndarray]:
+    """The quality statistics of summary.json and the (m,) signed volumes, from one :func:`tet_measures` pass."""
+    measures = tet_measures(points, tets)
+    summary = {key: statistics(measures[:, k]) for k, key in
+               enumerate(("volume", "radius_edge_ratio", "min_dihedral_deg", "max_dihedral_deg"))}
+    return {key: summary[key] for key in ("radius_edge_ratio", "min_dihedral_deg", "max_dihedral_deg", "volume")}, \
+        measures[:, 0].copy()
+
+
+def tet_measures(points: np.ndarray, tets: np.ndarray) -> np.ndarray:
+    """Per tetrahedron: signed volume, radius-edge ratio, min and max dihedral angle (degrees); shape (m, 4).
+
+    The same quantities as :func:`tet_volumes`, :func:`radius_edge_ratio` and
+    :func:`dihedral_angles` (to round-off), compiled and in parallel; a flat
+    tetrahedron has radius-edge ratio ``inf``.
+    """
+    points = np.ascontiguousarray(points, dtype=np.float64)
+    tets = np.ascontiguousarray(tets, dtype=np.int64)
+    out = np.empty((len(tets), 4))
+    _measures(points, tets, out)
+    return out
+
+
+@njit(parallel=True)
+def _measures(points, tets, out):
+    for t in numba.prange(tets.shape[0]):
+        p = np.empty((4, 3))
+        for k in range(4):
+            for j in range(3):
+                p[k, j] = points[tets[t, k], j]
+        u0, u1, u2 = p[1, 0] - p[0, 0], p[1, 1] - p[0, 1], p[1, 2] - p[0, 2]
+        v0, v1, v2 = p[2, 0] - p[0, 0], p[2, 1] - p[0, 1], p[2, 2] - p[0, 2]
+        w0, w1, w2 = p[3, 0] - p[0, 0], p[3, 1] - p[0, 1], p[3, 2] - p[0, 2]
+        vw0, vw1, vw2 = v1 * w2 - v2 * w1, v2 * w0 - v0 * w2, v0 * w1 - v1 * w0
+        wu0, wu1, wu2 = w1 * u2 - w2 * u1, w2 * u0 - w0 * u2, w0 * u1 - w1 * u0
+        uv0, uv1, uv2 = u1 * v2 - u2 * v1, u2 * v0 - u0 * v2, u0 * v1 - u1 * v0
+        det = u0 * vw0 + u1 * vw1 + u2 * vw2
+        out[t, 0] = det / 6.0
+        shortest = np.inf
+        for a in range(3):
+            for b in range(a + 1, 4):
+                d = math.sqrt((p[b, 0] - p[a, 0]) ** 2 + (p[b, 1] - p[a, 1]) ** 2 + (p[b, 2] - p[a, 2]) ** 2)
+                shortest = min(shortest, d)
+        if det == 0.0:
+            out[t, 1] = np.inf
+        else:
+            # Circumcentre relative to vertex 0 (Cramer's rule on the three perpendicular bisector planes).
+            uu, vv, ww = u0 * u0 + u1 * u1 + u2 * u2, v0 * v0 + v1 * v1 + v2 * v2, w0 * w0 + w1 * w1 + w2 * w2
+            c0 = (uu * vw0 + vv * wu0 + ww * uv0) / (2.0 * det)
+            c1 = (uu * vw1 + vv * wu1 + ww * uv1) / (2.0 * det)
+            c2 = (uu * vw2 + vv * wu2 + ww * uv2) / (2.0 * det)
+            out[t, 1] = math.sqrt(c0 * c0 + c1 * c1 + c2 * c2) / shortest
+        normals = np.empty((4, 3))
+        for k in range(4):  # face k is opposite vertex k, as in dihedral_angles
+            i, j, m = _FACES[k, 0], _FACES[k, 1], _FACES[k, 2]
+            a0, a1, a2 = p[j, 0] - p[i, 0], p[j, 1] - p[i, 1], p[j, 2] - p[i, 2]
+            b0, b1, b2 = p[m, 0] - p[i, 0], p[m, 1] - p[i, 1], p[m, 2] - p[i, 2]
+            n0, n1, n2 = a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
+            norm = max(math.sqrt(n0 * n0 + n1 * n1 + n2 * n2), 1e-300)
+            normals[k, 0], normals[k, 1], normals[k, 2] = n0 / norm, n1 / norm, n2 / norm
+        low, high = np.inf, -np.inf
+        for e in range(6):
+            f, g = _OTHER[e, 0], _OTHER[e, 1]
+            cos = -(normals[f, 0] * normals[g, 0] + normals[f, 1] * normals[g, 1] + normals[f, 2] * normals[g, 2])
+            angle = math.degrees(math.acos(min(max(cos, -1.0), 1.0)))
+            low, high = min(low, angle), max(high, angle)
+        out[t, 2], out[t, 3] = low, high
+
+
+_FACES = np.array([[1, 2, 3], [0, 3, 2], [0, 1, 3], [0, 2, 1]], dtype=np.int64)
+_OTHER = np.array([[2, 3], [1, 3], [1, 2], [0, 3], [0, 2], [0, 1]], dtype=np.int64)

@@ -16,6 +16,7 @@ import numpy as np
 
 from foldmesh.geometry.intersect import chain_segments, intersect_meshes, self_intersections
 from foldmesh.geometry.jit import KERNELS, kernels_cached
+from foldmesh.geometry.quality import tet_measures
 from foldmesh.geometry.segments import segment_crossings
 
 __all__ = ["compile_kernels"]
@@ -43,6 +44,7 @@ def compile_kernels() -> int:
     self_intersections(vertices, faces, tol=1e-9)
     square = np.array([[[0.0, 0.0], [1.0, 1.0]], [[0.0, 1.0], [1.0, 0.0]]])
     segment_crossings(square, square[::-1], eps=1e-9)
+    tet_measures(vertices, faces[:2, [0, 1, 2, 2]] + [0, 0, 0, 1])
     return len(KERNELS)
 
 

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from foldmesh.errors import ModelError
+from foldmesh.geometry.jit import njit
 
 __all__ = ["locate_points", "assign_materials", "Regions", "find_regions", "bounding_surfaces"]
 
@@ -29,16 +30,16 @@ def locate_points(points: np.ndarray, tets: np.ndarray, queries: np.ndarray, *, 
     -------
     (q,) int
     """
-    corners = points[tets]
-    lower, upper = corners.min(axis=1), corners.max(axis=1)
+    queries = np.ascontiguousarray(queries, dtype=float).reshape(-1, 3)
     out = np.full(len(queries), -1, dtype=np.int64)
-    for k, q in enumerate(np.asarray(queries, dtype=float)):
-        # Only tets whose bounding box holds the point need barycentric coordinates.
-        slack = tol * (upper - lower).max(axis=1, keepdims=True)
-        cand = np.flatnonzero(np.all((q >= lower - slack) & (q <= upper + slack), axis=1))
+    # Only tets whose bounding box (grown by tol) holds the point need barycentric coordinates.
+    which, candidates = _box_candidates(np.ascontiguousarray(points, dtype=float),
+                                        np.ascontiguousarray(tets, dtype=np.int64), queries, float(tol))
+    for k, q in enumerate(queries):
+        cand = candidates[which == k]
         if len(cand) == 0:
             continue
-        c = corners[cand]
+        c = points[tets[cand]]
         edges = np.stack([c[:, 1] - c[:, 0], c[:, 2] - c[:, 0], c[:, 3] - c[:, 0]], axis=2)
         good = np.abs(np.linalg.det(edges)) > 0
         if not np.any(good):
@@ -50,6 +51,31 @@ def locate_points(points: np.ndarray, tets: np.ndarray, queries: np.ndarray, *, 
         if len(inside):
             out[k] = cand[inside[np.argmax(bary[inside].min(axis=1))]]
     return out
+
+
+@njit
+def _box_candidates(points, tets, queries, tol):
+    """(query, tet) pairs whose tet's bounding box, grown by ``tol`` times its largest side, holds the query."""
+    which, found = [], []
+    lower, upper = np.empty(3), np.empty(3)
+    for t in range(tets.shape[0]):
+        for j in range(3):
+            lower[j] = upper[j] = points[tets[t, 0], j]
+        for k in range(1, 4):
+            for j in range(3):
+                lower[j] = min(lower[j], points[tets[t, k], j])
+                upper[j] = max(upper[j], points[tets[t, k], j])
+        slack = tol * max(upper[0] - lower[0], upper[1] - lower[1], upper[2] - lower[2])
+        for q in range(queries.shape[0]):
+            inside = True
+            for j in range(3):
+                if queries[q, j] < lower[j] - slack or queries[q, j] > upper[j] + slack:
+                    inside = False
+                    break
+            if inside:
+                which.append(q)
+                found.append(t)
+    return np.array(which, dtype=np.int64), np.array(found, dtype=np.int64)
 
 
 def assign_materials(
@@ -82,19 +108,18 @@ def assign_materials(
     """
     labels = np.unique(compartments)
     owner: dict[int, tuple[str, int]] = {}
-    for unit in units:
-        if not unit.seeds:
-            continue
-        found = locate_points(points, tets, np.asarray(unit.seeds, dtype=float))
-        for seed, tet in zip(unit.seeds, found):
-            if tet < 0:
-                raise ModelError(f"unit {unit.name!r}: seed {list(seed)} lies outside the meshed domain; "
-                                 "move it inside the unit it names")
-            comp = int(compartments[tet])
-            if comp in owner and owner[comp][0] != unit.name:
-                raise ModelError(f"units {owner[comp][0]!r} and {unit.name!r} have seeds in the same compartment "
-                                 f"(seed {list(seed)}); move one seed across the surface that separates them")
-            owner[comp] = (unit.name, unit.material_id)
+    seeds = [(unit, seed) for unit in units for seed in unit.seeds]
+    # All seeds in one search: the tets' bounding boxes are computed once.
+    found = locate_points(points, tets, np.array([seed for _, seed in seeds], dtype=float).reshape(-1, 3))
+    for (unit, seed), tet in zip(seeds, found):
+        if tet < 0:
+            raise ModelError(f"unit {unit.name!r}: seed {list(seed)} lies outside the meshed domain; "
+                             "move it inside the unit it names")
+        comp = int(compartments[tet])
+        if comp in owner and owner[comp][0] != unit.name:
+            raise ModelError(f"units {owner[comp][0]!r} and {unit.name!r} have seeds in the same compartment "
+                             f"(seed {list(seed)}); move one seed across the surface that separates them")
+        owner[comp] = (unit.name, unit.material_id)
     materials: dict[int, dict] = {}
     for unit in units:
         comps = sorted(c for c, (name, _) in owner.items() if name == unit.name)

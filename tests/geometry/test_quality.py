@@ -61,3 +61,32 @@ def test_summary_keys():
     summary = quality_summary(REGULAR, _positive(REGULAR))
     assert set(summary) == {"radius_edge_ratio", "min_dihedral_deg", "max_dihedral_deg", "volume"}
     assert set(summary["volume"]) == {"min", "mean", "p99", "max"}
+
+
+@settings(max_examples=30, deadline=None)
+@given(arrays(np.float64, (12, 3), elements=st.floats(-100, 100)), st.floats(-1e6, 1e6))
+def test_compiled_measures_equal_the_numpy_ones(points, shift):
+    from foldmesh.geometry.quality import measure_quality, tet_measures
+
+    points = points + shift
+    tets = np.array([[0, 1, 2, 3], [4, 5, 6, 7], [8, 9, 10, 11], [0, 4, 8, 11]])
+    volumes = tet_volumes(points, tets)
+    if np.any(np.abs(volumes) < 1e-3 * (1 + abs(shift)) ** 2):
+        return  # near-flat: both are round-off
+    measures = tet_measures(points, tets)
+    np.testing.assert_allclose(measures[:, 0], volumes, rtol=1e-6)
+    np.testing.assert_allclose(measures[:, 1], radius_edge_ratio(points, tets), rtol=1e-6)
+    angles = dihedral_angles(points, tets)
+    np.testing.assert_allclose(measures[:, 2], angles.min(axis=1), atol=1e-5)
+    np.testing.assert_allclose(measures[:, 3], angles.max(axis=1), atol=1e-5)
+    summary, vols = measure_quality(points, tets)
+    assert summary == quality_summary(points, tets) and np.array_equal(vols, measures[:, 0])
+    assert summary["min_dihedral_deg"]["min"] == pytest.approx(angles.min(), abs=1e-5)
+
+
+def test_a_flat_tetrahedron_has_an_infinite_compiled_radius_edge_ratio():
+    from foldmesh.geometry.quality import tet_measures
+
+    points = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0]], dtype=float)
+    volume, ratio, low, high = tet_measures(points, np.array([[0, 1, 2, 3]]))[0]
+    assert volume == 0.0 and ratio == np.inf and low == pytest.approx(0.0, abs=1e-6)
