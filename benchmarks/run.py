@@ -1,12 +1,14 @@
 """All benchmarks in one command: ``./run.sh bench`` (or ``python benchmarks/run.py``).
 
-Prints three tables:
+Prints these tables:
 
 1. stage timings of the demo model at two resolutions;
 2. the intersection kernel against VTK's vtkIntersectionPolyDataFilter
    (pyvista ``PolyData.intersection``) on two wavy surfaces, as a ratio;
 3. Isomap unfolding (time, peak memory) against scikit-learn's Isomap, and
-   the angular-gap boundary against the alpha shape, on a recumbent fold.
+   the angular-gap boundary against the alpha shape, on a recumbent fold;
+4. ``foldmesh batch`` with 1 vs 2 Dask workers, and the demo at refine
+   100 / 50 / 35 / 25 m against TetGen's own time (:mod:`bench_scale`).
 """
 
 from __future__ import annotations
@@ -61,6 +63,9 @@ def main(argv=None) -> int:
     import bench_unfold
 
     bench_unfold.run((10_000, 50_000) if args.quick else bench_unfold.DEFAULT_SIZES)
+    import bench_scale
+
+    bench_scale.main(["--quick"] if args.quick else [])
     return 0
 
 

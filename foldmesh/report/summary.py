@@ -80,6 +80,7 @@ def build_summary(model: Model, fitted, sheets, sides: dict, network, assembled,
         "checks": checks,
         "warnings": regions.warnings,
         "timings_s": {k: round(v, 4) for k, v in timings.items()},
+        "mesher_s": round(tetra.mesher_seconds, 4) if tetra.mesher_seconds is not None else None,
         "tolerance": {"scale": tol.scale, "merge": tol.merge_distance, "snap": tol.snap_distance},
         "wells": wells,
     }

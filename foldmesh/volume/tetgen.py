@@ -102,4 +102,4 @@ def tetrahedralize(
                            "the PLC has duplicate or near-duplicate vertices")
     points[:n] = plc.vertices
     return VolumeMesh(points, result["tets"], result["attributes"], result["faces"], result["face_markers"],
-                      result["face_tets"])
+                      result["face_tets"], mesher_seconds=float(result["seconds"]))

@@ -7,6 +7,7 @@ Used as ``python -m foldmesh.volume.tetgen_worker IN.npz OUT.npz`` by
 from __future__ import annotations
 
 import sys
+import time
 
 import numpy as np
 
@@ -15,7 +16,7 @@ from foldmesh.volume.child import serve
 
 def run(vertices: np.ndarray, triangles: np.ndarray, markers: np.ndarray, switches: str,
         segments: np.ndarray | None = None) -> dict:
-    """Tetrahedralize a triangle PLC with tetgenpy; returns plain arrays.
+    """Tetrahedralize a triangle PLC with tetgenpy; returns plain arrays (and ``seconds``, TetGen's own time).
 
     ``segments`` (e, 2) are edge constraints (wells): TetGen takes them as
     facets made of one two-vertex polygon each.
@@ -28,8 +29,11 @@ def run(vertices: np.ndarray, triangles: np.ndarray, markers: np.ndarray, switch
         plc.add_facets(triangles[markers == marker].tolist(), facet_id=int(marker))
     if segments is not None and len(segments):
         plc.add_facets(np.asarray(segments).tolist(), facet_id=int(markers.max(initial=0)) + 1)
+    start = time.perf_counter()
     out = tetgenpy.tetrahedralize(switches, plc.to_tetgenio())
+    seconds = time.perf_counter() - start
     return {
+        "seconds": np.float64(seconds),
         "points": np.asarray(out.points(), dtype=float),
         "tets": np.asarray(out.tetrahedra(), dtype=np.int64),
         "attributes": np.asarray(out.tetrahedronattributes(), dtype=float).reshape(-1),

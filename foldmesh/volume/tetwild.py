@@ -113,7 +113,7 @@ def tetrahedralize_tetwild(
         raise MeshingError("TetWild returned no tetrahedra: the PLC encloses no volume; check that the surfaces "
                            "and the domain box form closed compartments")
     mesh = recover_regions(raw["points"], raw["tets"], local, plc.triangles, plc.markers, distance=envelope)
-    return dataclasses.replace(mesh, points=mesh.points + center)
+    return dataclasses.replace(mesh, points=mesh.points + center, mesher_seconds=float(raw["seconds"]))
 
 
 def recover_regions(

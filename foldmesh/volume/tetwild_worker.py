@@ -8,6 +8,7 @@ Used as ``python -m foldmesh.volume.tetwild_worker IN.npz OUT.npz`` by
 from __future__ import annotations
 
 import sys
+import time
 
 import numpy as np
 
@@ -29,11 +30,13 @@ def run(vertices: np.ndarray, triangles: np.ndarray, *, edge_length: float, epsi
     """
     import pytetwild
 
+    start = time.perf_counter()
     points, tets = pytetwild.tetrahedralize(
         np.ascontiguousarray(vertices, dtype=np.float64), np.ascontiguousarray(triangles, dtype=np.int32),
         edge_length_abs=float(edge_length), epsilon=float(epsilon), optimize=bool(optimize),
         num_threads=int(threads), disable_filtering=True, quiet=True)
-    return {"points": np.asarray(points, dtype=np.float64), "tets": np.asarray(tets, dtype=np.int64)}
+    return {"points": np.asarray(points, dtype=np.float64), "tets": np.asarray(tets, dtype=np.int64),
+            "seconds": np.float64(time.perf_counter() - start)}
 
 
 if __name__ == "__main__":

@@ -34,6 +34,8 @@ class VolumeMesh:
         Facet marker of each face (0: on no facet).
     face_tets : (k, 2) int
         Tetrahedra on either side of each face; -1 where there is none.
+    mesher_seconds : float, optional
+        Wall time of the mesher's own call (without starting its process and passing the arrays).
     """
 
     points: np.ndarray
@@ -42,6 +44,7 @@ class VolumeMesh:
     faces: np.ndarray
     face_markers: np.ndarray
     face_tets: np.ndarray
+    mesher_seconds: float | None = None
 
     def __post_init__(self) -> None:
         for name, (dtype, width) in _FIELDS.items():
