@@ -84,6 +84,8 @@ setup() {
     echo "installing foldmesh and its dependencies into $VENV (first run takes a few minutes) ..." >&2
     "$VENV/bin/python" -m pip install --quiet --upgrade pip >&2
     "$VENV/bin/python" -m pip install --quiet -e ".[test]" >&2
+    # Compile the numba kernels once, into their on-disk cache: the first run is then as fast as the next ones.
+    "$VENV/bin/python" -m foldmesh.geometry.warmup >&2
     echo "$want" > "$stamp"
   fi
 }
