@@ -152,6 +152,7 @@ def mesh(model: Model, *, progress: Progress | None = None, isolate: bool = True
     with timer.stage("assemble", "welding and checking the PLC"):
         assembled = plc.assemble_plc(pieces, sheets, network, origin=origin, tol=tol)
     mesher = volume.MESHER_NAMES[model.mesh.mesher]
+    # Hook: the size estimate of the reliability work (estimated tets and memory) belongs in this stage's message.
     with timer.stage("volume", f"{mesher} on {len(assembled.plc.triangles)} triangles"):
         tetra = volume.mesh_volume(assembled.plc, model.mesh, isolate=isolate, tol=tol, progress=timer.notes("volume"))
     with timer.stage("regions", "finding compartments and materials"):
