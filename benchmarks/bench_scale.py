@@ -39,9 +39,10 @@ def _models(folder: Path, count: int) -> list[Path]:
     return paths
 
 
-def _cli(*args) -> float:
+def _cli(*args, check: bool = True) -> float:
+    """Wall time of ``foldmesh ARGS`` in a fresh process (``check=False``: a batch with failed tasks is measured too)."""
     start = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "foldmesh.cli", *map(str, args)], check=True, cwd=ROOT,
+    subprocess.run([sys.executable, "-m", "foldmesh.cli", *map(str, args)], check=check, cwd=ROOT,
                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     return time.perf_counter() - start
 
@@ -54,13 +55,13 @@ def batch_rows(count: int) -> list[dict]:
         plain = [_cli("mesh", m, "-o", Path(tmp) / "plain" / m.parent.name, "-q") for m in models[:2]]
         for workers in (1, 2):
             out = Path(tmp) / f"batch{workers}"
-            wall = _cli("batch", *models, "-o", out, "--workers", workers, "-q")
+            wall = _cli("batch", *models, "-o", out, "--workers", workers, "-q", check=False)
             data = json.loads((out / "batch.json").read_text())
             own = sum(r["seconds"] for r in data["tasks"])
             rows.append({"workers": workers, "tasks": count, "wall_s": wall, "tasks_s": own,
                          "overhead_per_task_s": (wall - own / workers) / count,
                          "plain_mesh_s": sum(plain) / len(plain),
-                         "ok": data["counts"]["ok"]})
+                         "ok": data["counts"]["ok"], "failed": data["counts"]["error"]})
     rows[1]["speed_up"] = rows[0]["wall_s"] / rows[1]["wall_s"]
     return rows
 
