@@ -16,7 +16,7 @@ once after installing).
 from __future__ import annotations
 
 import os
-import sys
+import pickle
 import tempfile
 from pathlib import Path
 
@@ -70,22 +70,18 @@ def njit(function=None, **options):
 
 
 def _cached(kernel) -> bool:
-    """Whether ``kernel`` is compiled in this process, or numba's cache holds an index newer than its source."""
+    """Whether ``kernel`` is compiled in this process, or numba's on-disk index holds it for the current source.
+
+    numba stamps its index with a hash of the source file: the index is read
+    the way numba reads it, so a checkout that only touched the file's time
+    still counts as cached, and an edited source does not.
+    """
     if kernel.signatures:
         return True
-    cache = getattr(kernel, "_cache", None)
-    folder = getattr(cache, "cache_path", None)
-    if folder is None:
-        return False
-    func = kernel.py_func
-    source = Path(func.__code__.co_filename)
-    module = source.stem
-    pattern = f"{module}.{func.__qualname__}-{func.__code__.co_firstlineno}.py{sys.version_info[0]}{sys.version_info[1]}*.nbi"
     try:
-        stamp = source.stat().st_mtime
-        return any(index.stat().st_mtime >= stamp for index in Path(folder).glob(pattern))
-    except OSError:
-        return False
+        return bool(kernel._cache._cache_file._load_index())
+    except (AttributeError, OSError, EOFError, ValueError, pickle.UnpicklingError):
+        return False  # no cache for this kernel, or one numba cannot read: it will compile
 
 
 def kernels_cached() -> bool:

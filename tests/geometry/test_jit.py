@@ -41,10 +41,11 @@ def test_a_second_process_loads_the_kernel_from_the_cache(tmp_path):
     assert any(p.suffix == ".nbi" for p in (tmp_path / "cache").rglob("*"))
     count, before, after, hits = _run(tmp_path, env)
     assert (before, after) == ("True", "True") and int(hits) >= 1  # known cached before the call, and loaded
-    # A changed source makes the cached index stale: the check says so before anything is compiled.
-    (tmp_path / "tiny_kernel.py").write_text(textwrap.dedent(KERNEL).replace("2.0 * x", "x + x"))
+    # numba stamps its cache with the source's hash: a touched file is still cached, an edited one is not.
     stamp = os.stat(tmp_path / "tiny_kernel.py").st_mtime + 10
     os.utime(tmp_path / "tiny_kernel.py", (stamp, stamp))
+    assert _run(tmp_path, env)[1] == "True"
+    (tmp_path / "tiny_kernel.py").write_text(textwrap.dedent(KERNEL).replace("2.0 * x", "x + x"))
     assert _run(tmp_path, env)[1] == "False"
 
 
