@@ -210,10 +210,8 @@ def run_batch(args) -> int:
     with _BatchProgress(len(tasks), args.quiet) as progress:
         data = run(tasks, args.output, scheduler=args.scheduler, workers=args.workers, progress=progress)
     counts = data["counts"]
-    if not args.quiet:
-        progress.console.print(f"{counts['ok']} meshed, {counts['skipped']} already done, {counts['error']} failed "
-                               f"in {data['seconds']:.1f} s on {data['workers']} worker(s); wrote "
-                               f"{args.output / BATCH_FILE}")
+    progress.out.print(f"{counts['ok']} meshed, {counts['skipped']} already done, {counts['error']} failed "
+                       f"in {data['seconds']:.1f} s on {data['workers']} worker(s); wrote {args.output / BATCH_FILE}")
     if counts["error"]:
         print(f"foldmesh: {counts['error']} of {len(tasks)} tasks failed; see {args.output / BATCH_FILE}",
               file=sys.stderr)
@@ -222,13 +220,14 @@ def run_batch(args) -> int:
 
 
 class _BatchProgress:
-    """A progress bar over the tasks (rich), and one line per failed task."""
+    """A progress bar over the tasks and one line per failed task (stderr, rich); ``out``: the results (stdout)."""
 
     def __init__(self, total: int, quiet: bool):
         from rich.console import Console
         from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-        self.console = Console(stderr=True, highlight=False)
+        self.console = Console(stderr=True, highlight=False, soft_wrap=True)
+        self.out = Console(file=sys.stdout, highlight=False, soft_wrap=True)
         self.quiet = quiet
         self.bar = Progress(TextColumn("batch"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
                             TextColumn("{task.description}"), console=self.console, disable=quiet)

@@ -85,3 +85,20 @@ def test_spread_of_unit_volumes_over_the_finished_realizations():
     assert a == {"name": "A", "n": 3, "mean": 11.0, "std": 1.0, "min": 10.0, "max": 12.0}
     assert b["name"] == "B" and b["mean"] == 5.0 and np.isclose(b["std"], 1.0)
     assert realization_spread(records, [Task("m", Path("m.toml"))]) == []  # no realizations: no table
+
+
+@pytest.mark.parametrize("extra, match", [
+    (["--workers", "0"], "--workers 0: must be at least 1"),
+    (["--workers", "2", "--scheduler", "tcp://127.0.0.1:1"], "--workers applies to the local cluster only"),
+    (["--sweep", "mesh.nope=1"], "--sweep 'mesh.nope=1': give mesh.KEY=V1,V2"),
+    (["--realizations", "-1"], "--realizations -1: must be 0"),
+    (["--seed", "-3"], "--seed -3: must be an integer >= 0"),
+])
+def test_bad_batch_options_are_one_error_line_before_any_cluster_starts(tmp_path, capsys, extra, match):
+    from foldmesh.cli import main
+
+    model = write_model(tmp_path / "a", "alpha")
+    assert main(["batch", str(model), "-o", str(tmp_path / "out"), *extra]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("foldmesh: error: ") and match in err[0]
+    assert not (tmp_path / "out").exists()
