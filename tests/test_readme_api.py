@@ -32,7 +32,10 @@ def test_readme_model_file_example(tmp_path, monkeypatch, capsys):
     exec(compile(snippets()[0], "README.md", "exec"), {"__name__": "readme"})
     lines = capsys.readouterr().out.splitlines()
     stages = [line.split(":")[0] for line in lines[:-1]]
-    assert stages == ["load", "surfaces", "intersect", "conform", "assemble", "volume", "regions", "quality"]
+    # Each stage once when it starts (compile only on a first run), then news from inside it (TetGen's phases).
+    assert [s for s in dict.fromkeys(stages) if s != "compile"] == ["load", "surfaces", "intersect", "conform",
+                                                                     "assemble", "volume", "regions", "quality"]
+    assert any(line.startswith("volume: TetGen: refining mesh (") for line in lines)
     summary = json.loads((folder / "out" / "summary.json").read_text())
     # The model's [export] formats were honoured without formats=.
     assert (folder / "out" / "mesh.msh").is_file() and summary["export"]["formats"] == ["vtu", "gmsh"]
