@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from foldmesh.geometry.segments import clip_polyline, polyline_segments, segment_crossings
@@ -245,13 +245,14 @@ def _length(points):
 
 @settings(max_examples=80, deadline=None)
 @given(st.integers(0, 2**32 - 1), st.integers(3, 12), st.booleans())
+@example(228, 3, True)  # a closed polyline wholly inside: its closing segment counts
 def test_pieces_lie_in_the_box_and_keep_the_inside_length(seed, n, closed):
     rng = np.random.default_rng(seed)
     points = rng.uniform(-0.5, 1.5, (n, 2))
     pieces = clip_polyline(points, closed, LOWER, UPPER)
     segs = polyline_segments(points, closed)
     expected = sum(_inside_length(s, LOWER, UPPER) for s in segs)
-    got = sum(_length(piece) for piece, _ in pieces)
+    got = sum(_length(np.vstack([piece, piece[:1]]) if piece_closed else piece) for piece, piece_closed in pieces)
     # Sampling at 4000 steps resolves each entry and exit to 1/4000 of the segment (at most ~2.9 long).
     assert got == pytest.approx(expected, abs=2 * len(segs) * 2.9 / 4000)
     strictly_inside = np.all((points > LOWER) & (points < UPPER), axis=1)
