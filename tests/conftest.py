@@ -10,9 +10,18 @@ themselves (``pytestmark`` for modules that are end-to-end throughout).
 
 from __future__ import annotations
 
+import os
+
 import pytest
+from hypothesis import settings
 
 from helpers import UTM
+
+# Under CI the property tests draw the same examples on every run (a failure found once is found again, and a
+# submission never fails on a draw no one can reproduce); locally they explore new examples each run.
+settings.register_profile("ci", derandomize=True, database=None)
+if os.environ.get("CI"):
+    settings.load_profile("ci")
 
 
 #: Fixtures of this file that run the pipeline (directly or through another one).
