@@ -1,13 +1,15 @@
 """All benchmarks in one command: ``./run.sh bench`` (or ``python benchmarks/run.py``).
 
-Prints four tables:
+Prints these tables:
 
 1. stage timings of the demo model at two resolutions;
 2. the intersection kernel against VTK's vtkIntersectionPolyDataFilter
    (pyvista ``PolyData.intersection``) on two wavy surfaces, as a ratio;
 3. Isomap unfolding (time, peak memory) against scikit-learn's Isomap, and
    the angular-gap boundary against the alpha shape, on a recumbent fold;
-4. element quality and time: TetGen alone, + MMG and the repair, TetGen -O
+4. ``foldmesh batch`` with 1 vs 2 Dask workers, and the demo at refine
+   100 / 50 / 35 / 25 m against TetGen's own time (:mod:`bench_scale`).
+5. element quality and time: TetGen alone, + MMG and the repair, TetGen -O
    (``bench_quality.py``), for the demos at refine 100, 50, 35.
 """
 
@@ -63,6 +65,9 @@ def main(argv=None) -> int:
     import bench_unfold
 
     bench_unfold.run((10_000, 50_000) if args.quick else bench_unfold.DEFAULT_SIZES)
+    import bench_scale
+
+    bench_scale.main(["--quick"] if args.quick else [])
     import bench_quality
 
     bench_quality.run((150.0, 100.0) if args.quick else (100.0, 50.0, 35.0))

@@ -16,7 +16,7 @@ __all__ = ["mesh_volume", "optimize_volume", "MESHER_NAMES"]
 MESHER_NAMES = {"tetgen": "TetGen", "tetwild": "TetWild"}
 
 
-def mesh_volume(plc: PLC, options: MeshOptions, *, isolate: bool, tol: Tolerance):
+def mesh_volume(plc: PLC, options: MeshOptions, *, isolate: bool, tol: Tolerance, progress=None):
     """Tetrahedralize ``plc`` with TetGen (quality, markers, wells) or fTetWild (the cross-check).
 
     Parameters
@@ -29,6 +29,8 @@ def mesh_volume(plc: PLC, options: MeshOptions, *, isolate: bool, tol: Tolerance
     isolate : bool
         Run the mesher in a child process, so that an abort in it becomes a MeshingError.
     tol : Tolerance
+    progress : callable, optional
+        ``progress(message)`` while the mesher runs in its child process: its phases, or the elapsed time.
 
     Returns
     -------
@@ -36,11 +38,12 @@ def mesh_volume(plc: PLC, options: MeshOptions, *, isolate: bool, tol: Tolerance
     """
     if options.mesher == "tetwild":
         return tetrahedralize_tetwild(plc, edge_length=options.refine_length, envelope=tol.envelope_distance,
-                                      isolate=isolate, snap=tol.quantize)
+                                      isolate=isolate, snap=tol.quantize, progress=progress)
     max_volume = options.max_volume or max_tet_volume(options.refine_length)
     return tetrahedralize(plc, max_radius_edge=options.max_radius_edge, max_volume=max_volume,
                           preserve_surfaces=options.preserve_surfaces, isolate=isolate, snap=tol.quantize,
-                          min_dihedral=options.min_dihedral if options.optimize == "tetgen" else None)
+                          min_dihedral=options.min_dihedral if options.optimize == "tetgen" else None,
+                          progress=progress)
 
 
 def optimize_volume(volume_mesh, plc: PLC, options: MeshOptions, *, isolate: bool) -> Optimized:
