@@ -1,14 +1,17 @@
-"""The ``foldmesh`` command line: ``mesh``, ``demo``, ``compare``, ``report``, ``extract`` and ``info``.
+"""The ``foldmesh`` command line: ``mesh``, ``batch``, ``demo``, ``compare``, ``report``, ``extract`` and ``info``.
 
 Each subcommand has ``add_args(parser)`` and a handler; tests call
-:func:`main` with an argument list.  Every outcome is one line on stderr and
-an exit code, never a raw traceback:
+:func:`main` with an argument list.  Results (counts, tables, the paths
+written, the command that opens the report) go to stdout; progress, warnings
+and errors to stderr (``-q`` silences progress only).  Every failure is one
+line on stderr and an exit code, never a raw traceback:
 
 ====  ==========================================================================
 code  meaning
 ====  ==========================================================================
 0     success
-1     ``compare``: the meshers' per-material volumes disagree
+1     ``compare``: the meshers' per-material volumes disagree; ``batch``: some
+      tasks failed (the others finished; ``batch.json`` has each one's error)
 2     ``foldmesh: error: ...``: a :class:`~foldmesh.errors.FoldmeshError` (bad
       input, a model that cannot be meshed) or a file system error
 3     ``foldmesh: internal error: ...``: a bug; the traceback is written to a
@@ -39,17 +42,22 @@ EXIT_ERROR, EXIT_INTERNAL, EXIT_INTERRUPTED = 2, 3, 130
 
 
 class _Reporter:
-    """Prints one line per stage with its duration (rich if available and a terminal)."""
+    """Progress on stderr, one line per stage with its duration (a spinner on a terminal); results on stdout."""
 
     def __init__(self, quiet: bool = False):
         from rich.console import Console
 
-        self.console = Console(stderr=True, highlight=False)
+        # soft_wrap: a long line is left to the terminal, never broken mid-phrase at a guessed width.
+        self.console = Console(stderr=True, highlight=False, soft_wrap=True)
+        self.out = Console(file=sys.stdout, highlight=False, soft_wrap=True)
         self.quiet = quiet
         self.current: tuple[str, float] | None = None
         self.status = None
 
     def __call__(self, stage: str, message: str) -> None:
+        if self.current and self.current[0] == stage:
+            self.note(message)
+            return
         self.finish()
         self.current = (stage, time.perf_counter())
         if not self.quiet:
@@ -58,6 +66,16 @@ class _Reporter:
                 self.status.start()
             else:
                 self.console.print(f"{stage}: {message}")
+
+    def note(self, message: str) -> None:
+        """News from inside the current stage (e.g. TetGen's phase): the spinner's text, or an indented line."""
+        if self.quiet:
+            return
+        stage = self.current[0]
+        if self.status is not None:
+            self.status.update(f"[bold]{stage}[/]: {message}")
+        else:
+            self.console.print(f"  {message}")
 
     def __enter__(self) -> "_Reporter":
         return self
@@ -77,7 +95,7 @@ class _Reporter:
 
 
 def _add_common(parser: argparse.ArgumentParser, *, output_required: bool = True) -> None:
-    from foldmesh.model import MESHERS
+    from foldmesh.model import MESHERS, OPTIMIZERS
 
     parser.add_argument("-o", "--output", type=Path, required=output_required, help="output folder")
     parser.add_argument("-q", "--quiet", action="store_true", help="no progress output")
@@ -86,6 +104,7 @@ def _add_common(parser: argparse.ArgumentParser, *, output_required: bool = True
     parser.add_argument("--max-elements", type=int, metavar="N",
                         help="override the model's [mesh] max_elements: the largest estimated mesh (tetrahedra + "
                              "surface triangles + well nodes) a run may start")
+    parser.add_argument("--optimize", choices=OPTIMIZERS, help="override the model's [mesh] optimize")
     parser.add_argument("--format", action="append", metavar="FMT",
                         help="export format(s), repeatable or comma-separated, overriding [export] formats: "
                              "exodus, gmsh, ogs, stl, obj (mesh.vtu, surfaces.vtu and summary.json always)")
@@ -102,6 +121,8 @@ def _overridden(model, args):
         options["mesher"] = args.mesher
     if getattr(args, "max_elements", None) is not None:
         options["max_elements"] = args.max_elements
+    if getattr(args, "optimize", None):
+        options["optimize"] = args.optimize
     if options:
         model = replace(model, mesh=replace(model.mesh, **options))
     if getattr(args, "format", None):
@@ -120,31 +141,53 @@ def _run(model, args) -> int:
         _INTERRUPTS.check()  # an interrupt that a library swallowed still stops the run before it writes
         reporter("write", f"writing {args.output}")
         written = result.write(args.output, formats=model.export)
-    if not args.quiet:
-        _print_summary(reporter.console, result.summary, written)
+    _print_summary(reporter, result.summary, written, args.output)
     return 0
 
 
-def _print_summary(console, summary: dict, written) -> None:
+def bound_warnings(summary: dict) -> list[str]:
+    """One line per quality bound of ``[mesh]`` that the mesh misses (summary.json ``quality.bounds_met``)."""
+    bounds = summary.get("quality", {}).get("bounds_met", {})
+    lines = []
+    for key, what, relation in (("min_dihedral_deg", "min dihedral angle", "below"),
+                                ("max_radius_edge", "max radius-edge ratio", "above")):
+        b = bounds.get(key)
+        if b and not b["met"]:
+            lines.append(f"{what} bound {b['bound']:g} missed: worst {b['worst']:.3g}, {b['beyond']} tetrahedra "
+                         f"{relation} it (summary.json quality.bounds_met)")
+    return lines
+
+
+def _print_summary(reporter: _Reporter, summary: dict, written, outdir: Path) -> None:
+    """The run's results on stdout, its warnings on stderr; ends with the paths and how to see the report."""
     from rich.table import Table
 
+    out = reporter.out
     counts = summary["counts"]
-    console.print(f"[bold]{counts['tets']}[/] tetrahedra, {counts['points']} nodes, "
-                  f"{counts['compartments']} compartments, {counts['faces']} marked faces")
+    out.print(f"[bold]{counts['tets']}[/] tetrahedra, {counts['points']} nodes, "
+              f"{counts['compartments']} compartments, {counts['faces']} marked faces")
     table = Table(title="materials")
-    for column in ("id", "name", "tets", "volume"):
+    for column in ("id", "name", "tets", "volume (m³)"):
         table.add_column(column)
     for m in summary["materials"]:
         table.add_row(str(m["material_id"]), m["name"], str(m["tets"]), f"{m['volume']:.6g}")
-    console.print(table)
+    out.print(table)
     q = summary["quality"]
-    console.print(f"radius-edge ratio max {q['radius_edge_ratio']['max']:.3g}, min dihedral "
-                  f"{q['min_dihedral_deg']['min']:.3g} deg; stages: "
-                  + ", ".join(f"{k} {v:.2f}s" for k, v in summary["timings_s"].items()))
-    for w in summary["warnings"]:
-        console.print(f"[yellow]warning[/]: {w}")
+    out.print(f"radius-edge ratio max {q['radius_edge_ratio']['max']:.3g}, min dihedral "
+              f"{q['min_dihedral_deg']['min']:.3g}°; stages: "
+              + ", ".join(f"{k} {v:.2f} s" for k, v in summary["timings_s"].items()))
+    for w in summary["warnings"] + bound_warnings(summary):
+        reporter.console.print(f"[yellow]warning[/]: {w}")
+        _PRINTED_WARNINGS.add(w)
+    _print_written(out, written, outdir)
+
+
+def _print_written(out, written, outdir: Path) -> None:
+    """The paths written, then the commands that show the mesh (one line each, never wrapped)."""
     for path in written:
-        console.print(f"wrote {path}")
+        out.print(f"wrote {path}", markup=False)
+    out.print(f"report: foldmesh report {outdir}   (or `foldmesh view {outdir}` to write and open it)",
+              markup=False)
 
 
 def add_mesh_args(parser: argparse.ArgumentParser) -> None:
@@ -156,6 +199,82 @@ def run_mesh(args) -> int:
     from foldmesh.model import load_model
 
     return _run(load_model(args.model), args)
+
+
+def add_batch_args(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("models", type=Path, nargs="+", metavar="MODEL", help="model files (TOML)")
+    parser.add_argument("-o", "--output", type=Path, required=True, help="output root: OUT/<task>/, OUT/batch.json")
+    parser.add_argument("-q", "--quiet", action="store_true", help="no progress output")
+    parser.add_argument("--scheduler", metavar="ADDRESS", help="a running Dask scheduler (tcp://host:port); "
+                                                               "default: a local cluster for this batch")
+    parser.add_argument("--workers", type=int, metavar="N", help="worker processes of the local cluster "
+                                                                 "(default: the number of cores)")
+    parser.add_argument("--sweep", action="append", default=[], metavar="mesh.KEY=V1,V2",
+                        help="run every model with each value of a [mesh] key (repeatable: all combinations)")
+    parser.add_argument("--realizations", type=int, default=0, metavar="N",
+                        help="N realizations of each model: surfaces with depth_sigma are perturbed")
+    parser.add_argument("--seed", type=int, default=0, help="random seed of the realizations")
+
+
+def run_batch(args) -> int:
+    """Run every task on Dask; exit code 1 when some failed."""
+    from foldmesh.batch import BATCH_FILE, parse_sweep, plan_tasks
+    from foldmesh.batch import run_batch as run
+
+    if args.workers is not None and args.workers < 1:
+        raise InputError(f"--workers {args.workers}: must be at least 1")
+    if args.scheduler and args.workers is not None:
+        raise InputError("--workers applies to the local cluster only; with --scheduler start the workers yourself "
+                         "(`dask worker ADDRESS`)")
+    if args.seed < 0:
+        raise InputError(f"--seed {args.seed}: must be an integer >= 0")
+    tasks = plan_tasks(args.models, sweeps=[parse_sweep(s) for s in args.sweep], realizations=args.realizations,
+                       seed=args.seed)
+    import distributed  # noqa: F401  (sets up its loggers on import: quieten them, or -v shows them)
+
+    logging.getLogger("distributed").setLevel(logging.INFO if args.verbose else logging.ERROR)
+    with _BatchProgress(len(tasks), args.quiet) as progress:
+        data = run(tasks, args.output, scheduler=args.scheduler, workers=args.workers, progress=progress)
+    counts = data["counts"]
+    progress.out.print(f"{counts['ok']} meshed, {counts['skipped']} already done, {counts['error']} failed "
+                       f"in {data['seconds']:.1f} s on {data['workers']} worker(s); wrote {args.output / BATCH_FILE}")
+    if counts["error"]:
+        print(f"foldmesh: {counts['error']} of {len(tasks)} tasks failed; see {args.output / BATCH_FILE}",
+              file=sys.stderr)
+        return 1
+    return 0
+
+
+class _BatchProgress:
+    """A progress bar over the tasks and one line per failed task (stderr, rich); ``out``: the results (stdout)."""
+
+    def __init__(self, total: int, quiet: bool):
+        from rich.console import Console
+        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+        self.console = Console(stderr=True, highlight=False, soft_wrap=True)
+        self.out = Console(file=sys.stdout, highlight=False, soft_wrap=True)
+        self.quiet = quiet
+        self.bar = Progress(TextColumn("batch"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                            TextColumn("{task.description}"), console=self.console, disable=quiet)
+        self.task = self.bar.add_task("", total=total)
+
+    def __enter__(self) -> "_BatchProgress":
+        self.bar.start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.bar.stop()
+
+    def __call__(self, record: dict, done: int, total: int) -> None:
+        self.bar.update(self.task, completed=done, description=f"{record['name']}: {record['status']}")
+        if self.quiet:
+            return
+        if record["status"] == "error":
+            self.console.print(f"[red]error[/] {record['name']}: {record['error']}")
+        elif not self.console.is_terminal:
+            self.console.print(f"[{done}/{total}] {record['name']}: {record['status']} in {record['seconds']:.1f} s"
+                               f", {record['tets']} tets ({record['worker']})")
 
 
 def add_demo_args(parser: argparse.ArgumentParser) -> None:
@@ -212,7 +331,7 @@ def run_extract(args) -> int:
     from foldmesh.io.extract import extract_surface
 
     path, count = extract_surface(args.folder, args.surface, args.output)
-    print(f"wrote {count} triangles of {args.surface!r} to {path}", file=sys.stderr)
+    print(f"wrote {count} triangles of {args.surface!r} to {path}")
     return 0
 
 
@@ -249,13 +368,12 @@ def run_compare(args) -> int:
         comparison = compare(model, progress=reporter)
         written = write_comparison(comparison, args.output, progress=reporter)
     data = comparison.data
-    if not args.quiet:
-        console = reporter.console
-        for m in data["materials"]:
-            console.print(f"{m['name']:>16s}: TetGen {m['tetgen_volume']:.6g}  TetWild {m['tetwild_volume']:.6g}  "
-                          f"({100 * m['relative_difference']:+.4f} %)")
-        for path in written:
-            console.print(f"wrote {path}")
+    out = reporter.out
+    for m in data["materials"]:
+        out.print(f"{m['name']:>16s}: TetGen {m['tetgen_volume']:.6g} m³  TetWild {m['tetwild_volume']:.6g} m³  "
+                  f"({100 * m['relative_difference']:+.4f} %)", markup=False)
+    for path in written:
+        out.print(f"wrote {path}", markup=False)
     if not comparison.agree:
         print(f"foldmesh: per-material volumes of TetGen and TetWild differ by up to "
               f"{100 * data['max_relative_volume_difference']:.3g} % (more than {100 * VOLUME_TOLERANCE:g} %); "
@@ -275,16 +393,48 @@ def run_report(args) -> int:
 
     with _Reporter(args.quiet) as reporter:
         path = write_report(args.folder, progress=reporter)
-    if not args.quiet:
-        reporter.console.print(f"wrote {path}")
+    reporter.out.print(f"wrote {path}", markup=False)
+    return 0
+
+
+def add_view_args(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("folder", type=Path, help="output folder of `foldmesh mesh` or `foldmesh compare`")
+    parser.add_argument("-q", "--quiet", action="store_true", help="no progress output")
+    parser.add_argument("--no-open", action="store_true", help="only write report.html, do not open a browser")
+
+
+def run_view(args) -> int:
+    """Write ``report.html`` when it is missing or older than the mesh, then open it in the web browser."""
+    import webbrowser
+
+    from foldmesh.report import write_report
+
+    page = args.folder / "report.html"
+    sources = [args.folder / n for n in ("summary.json", "compare.json") if (args.folder / n).is_file()]
+    stale = not page.is_file() or any(p.stat().st_mtime > page.stat().st_mtime for p in sources)
+    if stale and not (args.folder / "compare.json").is_file():
+        with _Reporter(args.quiet) as reporter:
+            page = write_report(args.folder, progress=reporter)
+    elif not page.is_file():
+        raise InputError(f"{args.folder}: report.html not found; run foldmesh compare again to write it")
+    out = _Reporter(quiet=True).out
+    if args.no_open or not webbrowser.open(page.resolve().as_uri()):
+        out.print(f"open {page.resolve().as_uri()} in a web browser (it needs no server and no network)",
+                  markup=False)
+    else:
+        out.print(f"opened {page}", markup=False)
     return 0
 
 
 COMMANDS = {
     "mesh": (add_mesh_args, run_mesh, "mesh a model file"),
+    "batch": (add_batch_args, run_batch, "mesh many models (files x --sweep x --realizations) on Dask: "
+                                         "OUT/<task>/ each, OUT/batch.json"),
     "compare": (add_compare_args, run_compare, "mesh a model with TetGen and with TetWild and compare them "
                                                "(OUT/report.html, OUT/compare.json)"),
     "report": (add_report_args, run_report, "write OUT/report.html for the mesh in a `foldmesh mesh` output folder"),
+    "view": (add_view_args, run_view, "write OUT/report.html if needed and open it in the web browser "
+                                      "(the interactive 3D view works offline)"),
     "extract": (add_extract_args, run_extract, "write one surface's triangles of a meshed model as STL/OBJ/VTP"),
     "info": (add_info_args, run_info, "print what a data file holds: points, triangles, boundary loops, "
                                       "bounding box, planarity"),
@@ -322,6 +472,10 @@ def _one_line(exc: BaseException) -> str:
     return " ".join(str(exc).split())
 
 
+#: Warnings a command printed as ``warning: ...`` lines (from summary.json); the held log records repeat them.
+_PRINTED_WARNINGS: set[str] = set()
+
+
 class _HeldWarnings(logging.Handler):
     """Holds the library's warnings until the command ends: printed when it succeeds, dropped when it fails.
 
@@ -339,8 +493,10 @@ class _HeldWarnings(logging.Handler):
         self.records.append(record)
 
     def print_held(self) -> None:
+        """Print the held warnings, except those the command printed itself (the summary's ``warning:`` lines)."""
         for record in self.records:
-            print(self.format(record), file=sys.stderr)
+            if record.getMessage() not in _PRINTED_WARNINGS:
+                print(self.format(record), file=sys.stderr)
         self.records.clear()
 
 
@@ -380,6 +536,7 @@ _INTERRUPTS = _Interrupts()
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; returns the exit code (see the module docstring)."""
     _INTERRUPTS.seen = False
+    _PRINTED_WARNINGS.clear()
     _INTERRUPTS.install()
     args = build_parser().parse_args(argv)
     held = None

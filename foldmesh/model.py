@@ -14,6 +14,8 @@ surface, well or unit, the key, the value given and what is expected, e.g.
 
 from __future__ import annotations
 
+import hashlib
+import json
 import os
 import tomllib
 from contextlib import contextmanager
@@ -27,6 +29,11 @@ from foldmesh.datatypes import PointCloud, Polyline, TriSurface
 from foldmesh.errors import InputError, ModelError
 
 __all__ = [
+    # The data types a SurfaceSpec / WellSpec takes as `data=` (defined in foldmesh.datatypes), here for the
+    # model builder: `from foldmesh.model import PointCloud, SurfaceSpec`.
+    "PointCloud",
+    "TriSurface",
+    "Polyline",
     "Box",
     "check_surface_data",
     "MeshOptions",
@@ -34,6 +41,8 @@ __all__ = [
     "WellSpec",
     "UnitSpec",
     "Model",
+    "Realization",
+    "model_hash",
     "load_model",
     "model_from_dict",
     "export_formats",
@@ -42,6 +51,7 @@ __all__ = [
     "UNFOLD_METHODS",
     "INTERPOLATIONS",
     "MESHERS",
+    "OPTIMIZERS",
     "EXPORT_FORMATS",
 ]
 
@@ -50,6 +60,9 @@ BoundaryMethod = Literal["auto", "convex", "alpha", "angular_gap", "mesh"]
 UnfoldMethod = Literal["auto", "pca", "isomap"]
 Interpolation = Literal["tps", "idw"]
 Mesher = Literal["tetgen", "tetwild"]
+#: ``[mesh] optimize``: "mmg" (MMG3D's optimisation then a local repair, every surface kept), "tetgen" (TetGen's
+#: own -O optimisation and dihedral bound), "none".
+Optimizer = Literal["mmg", "tetgen", "none"]
 #: ``[export] formats``: "vtu" (mesh.vtu + surfaces.vtu, always), "exodus" (mesh.exo), "gmsh" (mesh.msh),
 #: "ogs" (ogs/<surface>.vtu boundary meshes), "stl" / "obj" (surfaces/<surface>.stl / .obj).
 ExportFormat = Literal["vtu", "exodus", "gmsh", "ogs", "stl", "obj"]
@@ -59,12 +72,15 @@ BOUNDARY_METHODS: tuple[str, ...] = get_args(BoundaryMethod)
 UNFOLD_METHODS: tuple[str, ...] = get_args(UnfoldMethod)
 INTERPOLATIONS: tuple[str, ...] = get_args(Interpolation)
 MESHERS: tuple[str, ...] = get_args(Mesher)
+OPTIMIZERS: tuple[str, ...] = get_args(Optimizer)
 EXPORT_FORMATS: tuple[str, ...] = get_args(ExportFormat)
 
 #: Triangle does not terminate for minimum angles above about 34 degrees.
 MAX_MIN_ANGLE = 34.0
 #: TetGen's radius-edge bound cannot go below the regular tetrahedron's sqrt(6)/4 ~ 0.612.
 MIN_RADIUS_EDGE = 0.62
+#: No tetrahedron has all dihedral angles above the regular one's arccos(1/3) ~ 70.53 degrees.
+MAX_MIN_DIHEDRAL = 70.0
 #: Material ids are written as int32 (``MaterialIDs``).
 MAX_MATERIAL_ID = 2**31 - 1
 #: Default ``[mesh] max_elements``: tetrahedra + surface triangles + well nodes a run may plan (about 10 GB and an
@@ -259,6 +275,11 @@ class MeshOptions:
         Largest estimated mesh (tetrahedra + surface triangles + well nodes)
         a run may start (:func:`foldmesh.volume.estimate_size`); above it the
         run is refused before any expensive stage.
+    optimize : {"mmg", "tetgen", "none"}
+        Element optimisation after TetGen (see :mod:`foldmesh.volume.optimization`).
+    min_dihedral : float
+        Smallest dihedral angle asked for, degrees, in (0, 70]; reported in
+        summary.json ``quality.bounds_met`` together with ``max_radius_edge``.
     """
 
     refine_length: float = 50.0
@@ -268,6 +289,8 @@ class MeshOptions:
     max_volume: float | None = None
     preserve_surfaces: bool = True
     max_elements: int = MAX_ELEMENTS
+    optimize: Optimizer = "mmg"
+    min_dihedral: float = 10.0
 
     def __post_init__(self) -> None:
         label = "[mesh]"
@@ -283,7 +306,13 @@ class MeshOptions:
              max_radius_edge=radius_edge, mesher=_choice(label, "mesher", self.mesher, MESHERS),
              max_volume=_optional_length(label, "max_volume", self.max_volume, unit="volume (model units cubed)"),
              preserve_surfaces=_flag(label, "preserve_surfaces", self.preserve_surfaces),
-             max_elements=_count(label, "max_elements", self.max_elements))
+             max_elements=_count(label, "max_elements", self.max_elements),
+             optimize=_choice(label, "optimize", self.optimize, OPTIMIZERS))
+        dihedral = _number(label, "min_dihedral", self.min_dihedral)
+        if not (np.isfinite(dihedral) and 0 < dihedral <= MAX_MIN_DIHEDRAL):
+            raise _fail(label, "min_dihedral", self.min_dihedral, f"must lie in (0, {MAX_MIN_DIHEDRAL:g}] degrees (the "
+                        "regular tetrahedron's is 70.53); 10 is reached on the demos")
+        _set(self, min_dihedral=dihedral)
 
 
 def _count(label: str, key: str, value) -> int:
@@ -301,7 +330,12 @@ class SurfaceSpec:
 
     ``data`` lets Python users pass a :class:`~foldmesh.datatypes.PointCloud` or
     :class:`~foldmesh.datatypes.TriSurface` instead of a file; one of
-    ``source`` and ``data`` is needed.
+    ``source`` and ``data`` is needed.  ``depth_sigma`` and
+    ``correlation_length`` (model units, both or neither) make the surface
+    uncertain: a model run as realization k (:class:`Realization`, ``foldmesh
+    batch --realizations``) moves its data vertically by a smooth random field
+    of that standard deviation and correlation length
+    (:func:`foldmesh.geometry.random_field.depth_field`).
     """
 
     name: str
@@ -315,6 +349,8 @@ class SurfaceSpec:
     smoothing: float = 0.0
     extend: bool = True
     bounded_by: tuple[str, ...] | None = None
+    depth_sigma: float | None = None
+    correlation_length: float | None = None
     data: Any = None
 
     def __post_init__(self) -> None:
@@ -337,7 +373,16 @@ class SurfaceSpec:
              unfold=_choice(label, "unfold", self.unfold, UNFOLD_METHODS),
              interpolation=_choice(label, "interpolation", self.interpolation, INTERPOLATIONS),
              refine_length=_optional_length(label, "refine_length", self.refine_length), smoothing=smoothing,
-             extend=_flag(label, "extend", self.extend), bounded_by=_names(label, "bounded_by", self.bounded_by))
+             extend=_flag(label, "extend", self.extend), bounded_by=_names(label, "bounded_by", self.bounded_by),
+             depth_sigma=_optional_length(label, "depth_sigma", self.depth_sigma, unit="standard deviation "
+                                          "(model units)"),
+             correlation_length=_optional_length(label, "correlation_length", self.correlation_length))
+        if (self.depth_sigma is None) != (self.correlation_length is None):
+            given, missing = (("depth_sigma", "correlation_length") if self.depth_sigma is not None
+                              else ("correlation_length", "depth_sigma"))
+            raise ModelError(f"{label}: {given} is given but {missing} is not; realizations perturb a surface by a "
+                             "smooth random depth field that needs both (a standard deviation and a correlation "
+                             "length, model units)")
         if self.boundary == "mesh" and (self.as_points or isinstance(self.data, PointCloud)):
             raise ModelError(f"{label}: boundary = \"mesh\" needs a triangulated source (its edges used by one "
                              "triangle are the boundary), but "
@@ -434,11 +479,31 @@ class UnitSpec:
 
 
 @dataclass(frozen=True)
+class Realization:
+    """Realization ``index`` of an ensemble drawn with ``seed``: which random depth fields perturb the surfaces.
+
+    The fields depend only on (``seed``, ``index``, surface name), so the same
+    realization gives the same mesh on any machine.
+    """
+
+    seed: int = 0
+    index: int = 0
+
+    def __post_init__(self) -> None:
+        for key in ("seed", "index"):
+            value = getattr(self, key)
+            if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or value < 0:
+                raise _fail("realization", key, value, "must be an integer >= 0")
+        _set(self, seed=int(self.seed), index=int(self.index))
+
+
+@dataclass(frozen=True)
 class Model:
     """A complete model: domain, options, surfaces, wells and units.
 
     ``domain`` may be ``None`` while the model is built or inspected; meshing
-    needs one (see :meth:`require_domain`).
+    needs one (see :meth:`require_domain`).  ``realization`` (set by ``foldmesh
+    batch --realizations``) perturbs the surfaces that declare ``depth_sigma``.
     """
 
     name: str
@@ -449,10 +514,13 @@ class Model:
     units: tuple[UnitSpec, ...] = ()
     path: Path | None = None
     export: tuple[str, ...] = ("vtu",)
+    realization: Realization | None = None
 
     def __post_init__(self) -> None:
         name = _name("[model]", self.name)
         label = f"model {name!r}"
+        if self.realization is not None and not isinstance(self.realization, Realization):
+            raise ModelError(f"{label}: realization must be a Realization, got {type(self.realization).__name__}")
         if self.domain is not None and not isinstance(self.domain, Box):
             raise ModelError(f"{label}: domain must be a Box, got {type(self.domain).__name__}")
         if not isinstance(self.mesh, MeshOptions):
@@ -534,6 +602,35 @@ def _check_lengths(model: Model) -> None:
         if length > largest:
             raise ModelError(f"{label} = {length:g} is longer than the domain box (its longest side is {largest:g}): "
                              f"use at most {largest:g}, e.g. {largest / 10:g} for ten elements along it")
+def model_hash(model: Model) -> str:
+    """A SHA-256 of what the model's mesh depends on: every option, and the bytes of every source file or array.
+
+    The model file's own path and the sources' paths are left out (a copied
+    model with the same data has the same hash); ``foldmesh batch`` resumes a
+    task whose ``summary.json`` holds this hash.
+    """
+    digest = hashlib.sha256()
+
+    def feed(value):
+        if isinstance(value, Path):
+            digest.update(b"file:")
+            try:
+                digest.update(hashlib.sha256(value.read_bytes()).digest())
+            except OSError:
+                digest.update(b"unreadable")  # the run itself will fail naming the file
+            return "file"
+        if isinstance(value, np.ndarray):
+            digest.update(value.dtype.str.encode() + str(value.shape).encode() + np.ascontiguousarray(value).tobytes())
+            return "array"
+        if hasattr(value, "__dataclass_fields__"):
+            return {f.name: feed(getattr(value, f.name)) for f in fields(value)}
+        if isinstance(value, (list, tuple)):
+            return [feed(v) for v in value]
+        return value
+
+    options = {f.name: feed(getattr(model, f.name)) for f in fields(model) if f.name != "path"}
+    digest.update(json.dumps(options, sort_keys=True, default=repr).encode())
+    return digest.hexdigest()
 
 
 def _check_unique(kind: str, names: list[str]) -> None:

@@ -1,6 +1,6 @@
 """The pipeline: the only module that chains the stages.
 
-``mesh(model)`` runs load -> surfaces (boundary, unfold, fit) -> intersect ->
+``mesh(model)`` runs (compile, when numba's cache misses a kernel) -> load -> surfaces (boundary, unfold, fit) -> intersect ->
 conform -> assemble + check -> volume -> regions -> quality and returns a
 :class:`MeshResult`.  It holds no algorithm: each stage is one call of a
 stage's public function, passing typed results on.  Each stage is timed;
@@ -20,7 +20,9 @@ import numpy as np
 
 from foldmesh import plc, surface, volume
 from foldmesh.datatypes import PLC, TetMesh
-from foldmesh.geometry.quality import quality_summary, tet_volumes
+from foldmesh.geometry.jit import kernels_cached
+from foldmesh.geometry.quality import measure_quality
+from foldmesh.geometry.warmup import compile_kernels
 from foldmesh.io.load import load_surface, load_well
 from foldmesh.model import Model
 from foldmesh.report.summary import build_summary
@@ -30,7 +32,8 @@ __all__ = ["mesh", "compare", "MeshResult", "STAGES"]
 
 log = logging.getLogger(__name__)
 
-STAGES = ("load", "estimate", "surfaces", "intersect", "conform", "assemble", "volume", "regions", "quality")
+STAGES = ("load", "estimate", "surfaces", "intersect", "conform", "assemble", "volume", "optimize", "regions",
+          "quality")
 Progress = Callable[[str, str], None]
 
 
@@ -52,6 +55,8 @@ class MeshResult:
         Well name -> (q,) mesh node ids along the well.
     well_segments : dict
         Well name -> (s, 2) mesh node ids of its segments.
+    export : tuple of str
+        The model's ``[export] formats``: what :meth:`write` writes unless told otherwise.
     """
 
     mesh: TetMesh
@@ -61,6 +66,7 @@ class MeshResult:
     summary: dict = field(default_factory=dict)
     well_nodes: dict = field(default_factory=dict)
     well_segments: dict = field(default_factory=dict)
+    export: tuple[str, ...] = ("vtu",)
 
     points = property(lambda self: self.mesh.points, doc="(n, 3) float")
     tets = property(lambda self: self.mesh.tets, doc="(m, 4) int")
@@ -69,15 +75,16 @@ class MeshResult:
     facet_markers = property(lambda self: self.mesh.facet_markers, doc="(k,) int")
     face_tets = property(lambda self: self.mesh.face_tets, doc="(k, 2) int: tets on both sides of each face (-1: none)")
 
-    def write(self, outdir, *, formats=("vtu",)) -> list:
+    def write(self, outdir, *, formats=None) -> list:
         """Write ``mesh.vtu``, ``surfaces.vtu``, ``summary.json`` and the ``formats`` into ``outdir`` atomically.
 
         ``formats``: any of :data:`foldmesh.model.EXPORT_FORMATS` (see
-        :func:`foldmesh.io.output.write_result`).
+        :func:`foldmesh.io.output.write_result`); default: the model's
+        ``[export] formats`` (:attr:`export`).  Returns the paths written.
         """
         from foldmesh.io.output import write_result
 
-        return write_result(self, outdir, formats=formats)
+        return write_result(self, outdir, formats=self.export if formats is None else formats)
 
 
 class _Timer:
@@ -94,6 +101,10 @@ class _Timer:
         yield
         self.timings[name] = self.timings.get(name, 0.0) + time.perf_counter() - start
 
+    def notes(self, name: str) -> Callable[[str], None] | None:
+        """``message -> progress(name, message)``: news from inside stage ``name`` (``None`` without progress)."""
+        return None if self.progress is None else (lambda message: self.progress(name, message))
+
 
 def mesh(model: Model, *, progress: Progress | None = None, isolate: bool = True) -> MeshResult:
     """Mesh a model.
@@ -102,7 +113,9 @@ def mesh(model: Model, *, progress: Progress | None = None, isolate: bool = True
     ----------
     model : Model
     progress : callable, optional
-        ``progress(stage, message)`` is called at the start of every stage.
+        ``progress(stage, message)`` is called at the start of every stage, and
+        again with the same stage for news from inside it (the mesher's phases
+        and elapsed time while it runs).
     isolate : bool
         Run the volume mesher in a child process (default), so that an abort
         in it becomes a :class:`~foldmesh.errors.MeshingError`.
@@ -119,8 +132,12 @@ def mesh(model: Model, *, progress: Progress | None = None, isolate: bool = True
     origin = np.asarray(model.domain.lower, dtype=float)
     box = model.domain.shifted(-origin)
     units = tuple(replace(u, seeds=tuple(tuple(np.subtract(p, origin)) for p in u.seeds)) for u in model.units)
+    if not kernels_cached():
+        with timer.stage("compile", "compiling kernels (first run only)"):
+            compile_kernels()
     with timer.stage("load", f"reading {len(model.surfaces)} surface(s)"):
-        data = [load_surface(spec, origin=origin, tol=tol) for spec in model.surfaces]
+        data = [load_surface(spec, origin=origin, tol=tol, realization=model.realization)
+                for spec in model.surfaces]
         wells = [load_well(spec, origin=origin, tol=tol) for spec in model.wells]
     size = volume.estimate_size(model, data, wells, box=box)
     with timer.stage("estimate", size.describe()):
@@ -140,24 +157,28 @@ def mesh(model: Model, *, progress: Progress | None = None, isolate: bool = True
     with timer.stage("assemble", "welding and checking the PLC"):
         assembled = plc.assemble_plc(pieces, sheets, network, origin=origin, tol=tol, units=units)
     mesher = volume.MESHER_NAMES[model.mesh.mesher]
-    with timer.stage("volume", f"{mesher} on {len(assembled.plc.triangles)} triangles"):
-        tetra = volume.mesh_volume(assembled.plc, model.mesh, isolate=isolate, tol=tol)
+    with timer.stage("volume", f"{mesher} on {len(assembled.plc.triangles)} triangles (estimate: at most "
+                               f"~{size.tets:,} tetrahedra)"):
+        tetra = volume.mesh_volume(assembled.plc, model.mesh, isolate=isolate, tol=tol, progress=timer.notes("volume"))
+    with timer.stage("optimize", f"element optimisation ({model.mesh.optimize})"):
+        optimized = volume.optimize_volume(tetra, assembled.plc, model.mesh, isolate=isolate)
+        tetra = optimized.mesh
     with timer.stage("regions", "finding compartments and materials"):
         regions = volume.find_regions(tetra, units, assembled.names, origin=origin)
     with timer.stage("quality", "measuring element quality"):
-        quality = quality_summary(tetra.points, tetra.tets)
-        volumes = tet_volumes(tetra.points, tetra.tets)
+        quality, volumes = measure_quality(tetra.points, tetra.tets, min_dihedral=model.mesh.min_dihedral,
+                                           max_radius_edge=model.mesh.max_radius_edge)
         checks = assembled.checks + volume.check_volume(volumes, box, tol, mesher=model.mesh.mesher)
         wells_report = volume.well_report(assembled.well_ids, network.wells.counts, tetra.points, tetra.tets,
                                           assembled.plc, tol)
         checks += ["wells_are_mesh_edges"] if assembled.well_ids else []
     summary = build_summary(model, fitted, sheets, sides, network, assembled, tetra, regions, volumes, quality,
-                            checks, wells_report, timer.timings, tol)
+                            checks, wells_report, timer.timings, tol, optimized=optimized)
     summary["estimate"] = {**asdict(size), "elements": size.elements}
-    return _result(tetra, regions, assembled, summary, origin)
+    return _result(tetra, regions, assembled, summary, origin, model.export)
 
 
-def _result(tetra, regions, assembled, summary: dict, origin: np.ndarray) -> MeshResult:
+def _result(tetra, regions, assembled, summary: dict, origin: np.ndarray, export: tuple[str, ...]) -> MeshResult:
     """The result in model coordinates, with every well's nodes and segments gathered over its chains."""
     chains: dict[str, list] = {}
     for name, ids in assembled.well_ids:
@@ -170,7 +191,8 @@ def _result(tetra, regions, assembled, summary: dict, origin: np.ndarray) -> Mes
         summary,
         well_nodes={name: np.concatenate(parts) for name, parts in chains.items()},
         well_segments={name: np.vstack([np.column_stack([p[:-1], p[1:]]) for p in parts])
-                       for name, parts in chains.items()})
+                       for name, parts in chains.items()},
+        export=tuple(export))
 
 
 # --- orchestration: TetGen vs TetWild ---

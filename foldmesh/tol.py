@@ -28,6 +28,7 @@ __all__ = [
     "EXTENDED_AREA",
     "FACE_CONTACT",
     "FACE_CONTACT_AREA",
+    "OPTIMIZED_VOLUME",
 ]
 
 #: Relative area (to the squared extent of a triangulated surface in its parameter plane) below which an input
@@ -60,6 +61,10 @@ FACE_CONTACT = 1e-4
 #: Area (in squared refine lengths of the surface) of its data on a domain face above which the surface lies on the
 #: face over an area (refused), not tangentially (a crest touching the top: allowed).
 FACE_CONTACT_AREA = 1.0
+#: Relative volume change (to a compartment's volume) allowed when the optimisation stage (MMG and the local repair)
+#: rewrites its tetrahedra: they must tile the same region, so the sum changes by round-off only (~1e-15); a lost or
+#: moved surface triangle changes it by a tetrahedron's share, ~1e-5 at any practical refine length.
+OPTIMIZED_VOLUME = 1e-9
 
 
 @dataclass(frozen=True)

@@ -248,14 +248,33 @@ def test_demo_files_carry_the_contract_arrays(demo_run):
 
 
 @pytest.mark.slow
-def test_progress_is_shown(tmp_path, capsys):
+def test_progress_goes_to_stderr_and_results_to_stdout(tmp_path, capsys, monkeypatch):
+    monkeypatch.setenv("COLUMNS", "50")  # narrower than the longest line: nothing may wrap mid-phrase
     model = _write_model(tmp_path)
-    code = main(["mesh", str(model), "-o", str(tmp_path / "out")])
-    err = capsys.readouterr().err
+    out_dir = tmp_path / "a_rather_long_output_folder_name_to_pass_fifty_columns"
+    code = main(["mesh", str(model), "-o", str(out_dir)])
+    out, err = capsys.readouterr()
     assert code == 0
     for stage in ("load", "intersect", "conform", "volume"):
-        assert f"{stage}:" in err
+        assert f"{stage}:" in err and f"{stage}:" not in out
     assert "done volume in" in err
+    lines = out.splitlines()
+    summary = json.loads((out_dir / "summary.json").read_text())
+    assert lines[0] == (f"{summary['counts']['tets']} tetrahedra, {summary['counts']['points']} nodes, "
+                        f"{summary['counts']['compartments']} compartments, {summary['counts']['faces']} marked faces")
+    wrote = [line.removeprefix("wrote ") for line in lines if line.startswith("wrote ")]
+    assert wrote == [str(out_dir / f) for f in summary["files"]]
+    assert lines[-1] == f"report: foldmesh report {out_dir}   (or `foldmesh view {out_dir}` to write and open it)"
+    assert any(line.startswith("radius-edge ratio max ") and line.endswith(" s") for line in lines)
+    # The model leaves the space above its horizon unseeded: that warning is on stderr, in one line.
+    warning = [line for line in err.splitlines() if line.startswith("warning: ")]
+    # Then one line per quality bound missed (TetGen's default radius-edge 1.2 is, next to the surfaces).
+    assert warning == [f"warning: {w}" for w in summary["warnings"] + cli.bound_warnings(summary)]
+    assert "unit_2, bounded by" in warning[0] and "max radius-edge ratio bound 1.2 missed" in warning[-1]
+    # -q silences the progress only: the results and the warning are still printed.
+    assert main(["mesh", str(model), "-o", str(out_dir), "-q"]) == 0
+    quiet_out, quiet_err = capsys.readouterr()
+    assert quiet_err.splitlines() == warning and quiet_out.splitlines()[-1] == lines[-1]
 
 
 @pytest.mark.slow
@@ -268,3 +287,23 @@ def test_names_are_field_data(demo_run):
         assert volume.field_data[f"Material:{m['name']}"].tolist() == [m["material_id"]]
     for s in summary["surfaces"]:
         assert surfaces.field_data[f"Surface:{s['name']}"].tolist() == [s["marker"]]
+
+
+def test_bound_warnings_name_each_missed_bound():
+    met = {"bound": 10.0, "worst": 12.0, "beyond": 0, "met": True}
+    missed = {"bound": 1.2, "worst": 1.99, "beyond": 431, "met": False}
+    summary = {"quality": {"bounds_met": {"min_dihedral_deg": met, "max_radius_edge": missed, "all_met": False}}}
+    assert cli.bound_warnings(summary) == ["max radius-edge ratio bound 1.2 missed: worst 1.99, 431 tetrahedra above "
+                                           "it (summary.json quality.bounds_met)"]
+    both = {"quality": {"bounds_met": {"min_dihedral_deg": {**met, "worst": 4.2, "beyond": 3, "met": False},
+                                       "max_radius_edge": missed, "all_met": False}}}
+    assert [line.split(" bound")[0] for line in cli.bound_warnings(both)] == ["min dihedral angle",
+                                                                              "max radius-edge ratio"]
+    assert cli.bound_warnings({"quality": {}}) == []
+
+
+def test_unknown_optimize_value_is_refused(tmp_path, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["mesh", str(_write_model(tmp_path)), "-o", str(tmp_path / "out"), "--optimize", "fast"])
+    assert exc.value.code == 2 and "--optimize" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
