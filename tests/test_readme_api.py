@@ -33,7 +33,7 @@ def test_readme_model_file_example(tmp_path, monkeypatch, capsys):
     lines = capsys.readouterr().out.splitlines()
     stages = [line.split(":")[0] for line in lines[:-1]]
     # Each stage once when it starts (compile only on a first run), then news from inside it (TetGen's phases).
-    assert [s for s in dict.fromkeys(stages) if s != "compile"] == ["load", "surfaces", "intersect", "conform",
+    assert [s for s in dict.fromkeys(stages) if s != "compile"] == ["load", "estimate", "surfaces", "intersect", "conform",
                                                                      "assemble", "volume", "optimize", "regions",
                                                                      "quality"]
     assert any(line.startswith("volume: TetGen: refining mesh (") for line in lines)
