@@ -317,7 +317,8 @@ def _check_mesh(path) -> tuple[str, int]:
 def test_check_mesh_on_every_file_of_the_ogs_bundle(exported, fractures, which):
     """Every file: no unused nodes, zero volumes, non-planar or non-convex elements, no holes.
 
-    The one thing checkMesh flags is the node order of triangles whose normal
+    The one thing checkMesh notes (at its info level, not as a warning or an
+    error) is the node order of triangles whose normal
     does not point up: for a 2D element OGS's ``FaceRule::testElementNodeOrder``
     is "normal z > 0", which a vertical wall (z exactly 0) fails in both
     windings and the domain's bottom (wound outward from its tetrahedron,
@@ -328,6 +329,15 @@ def test_check_mesh_on_every_file_of_the_ogs_bundle(exported, fractures, which):
     files = [out / "mesh.vtu", *sorted((out / "ogs").rglob("*.vtu"))]
     assert len(files) >= 11 and (which == "demo" or any("wells" in p.parts for p in files))
     for path in files:
+        # At OGS's warning level checkMesh prints nothing for the bundle's files; for mesh.vtu only that it
+        # skips the name arrays (field data `Material:<name>` ..., which OGS has no use for).
+        quiet = subprocess.run([_tool("checkMesh"), "-v", "-l", "warn", str(path)], capture_output=True, text=True,
+                               timeout=120)
+        lines = (quiet.stdout + quiet.stderr).strip().splitlines()
+        skipped = [line for line in lines if re.fullmatch(r"warning: Skipping property vector "
+                                                          r"'(Material|Surface|Well):[^']+' - not defined on cells or "
+                                                          r"nodes\.", line)]
+        assert quiet.returncode == 0 and lines == (skipped if path.name == "mesh.vtu" else []), (path, lines)
         log, flagged = _check_mesh(path)
         for fact in ("Found 0 potentially collapsible nodes", "No elements found with zero volume",
                      "No elements found with non coplanar nodes", "No elements found with non-convex geometry",
