@@ -53,6 +53,11 @@ _ensure_cache_folder()
 
 import numba  # noqa: E402  (after the cache folder is settled: numba reads NUMBA_CACHE_DIR on import)
 
+if not os.environ.get("NUMBA_THREADING_LAYER") and not os.environ.get("NUMBA_THREADING_LAYER_PRIORITY"):
+    # numba tries TBB first; an older libtbb on the system (Debian's) then prints a NumbaWarning at the end of
+    # every run.  OpenMP, then numba's own workqueue, need nothing outside the wheel.
+    numba.config.THREADING_LAYER_PRIORITY = ["omp", "workqueue", "tbb"]
+
 #: Every foldmesh kernel compiled with :func:`njit`, in definition order.
 KERNELS: list = []
 
