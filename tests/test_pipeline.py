@@ -108,6 +108,8 @@ def test_optimised_demo_meets_the_dihedral_and_radius_edge_goals(demo):
     assert dihedral.min() >= 10.0 and ratio.max() <= 2.0
     summary = result.summary
     assert summary["optimization"] == {"requested": "mmg", "applied": "mmg"}
+    # TetGen's own time survives the optimisation (benchmarks/bench_scale.py compares against it).
+    assert 0 < summary["mesher_s"] < summary["timings_s"]["volume"]
     bounds = summary["quality"]["bounds_met"]
     assert bounds["min_dihedral_deg"] == {"bound": 10.0, "worst": pytest.approx(dihedral.min()), "beyond": 0,
                                           "met": True}

@@ -134,7 +134,8 @@ def _mmg(vm: VolumeMesh, plc: PLC, *, min_dihedral: float, max_radius_edge: floa
         moved = int(np.sum(np.any(points[new_index[kept_ids]] != vm.points[kept_ids], axis=1)))
         raise MeshingError(f"{moved} vertices of marked triangles, PLC vertices or well nodes moved")
     face_tets = _check(vm, refs, points, tets, out_refs, faces, new_faces, new_segments)
-    return VolumeMesh(points, tets, out_refs.astype(float), new_faces, vm.face_markers, face_tets)
+    return VolumeMesh(points, tets, out_refs.astype(float), new_faces, vm.face_markers, face_tets,
+                      mesher_seconds=vm.mesher_seconds)
 
 
 def _grow(tets: np.ndarray, selected: np.ndarray, *, rings: int) -> np.ndarray:
