@@ -10,17 +10,23 @@ __all__ = ["closest_on_triangles", "closest_points_on_triangles", "closest_point
 
 #: Triangles examined per query point by :func:`closest_points` (nearest by centroid).
 CANDIDATES = 12
+#: Query-triangle pairs up to which :func:`closest_on_triangles` measures every pair in double precision with
+#: numpy (a handful of unit seeds against a PLC: milliseconds) instead of building Open3D's scene — whose import
+#: alone took about 1 s of a 10 s run.
+EXACT_PAIRS = 2_000_000
 
 
-def closest_on_triangles(vertices: np.ndarray, triangles: np.ndarray,
-                         queries: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def closest_on_triangles(vertices: np.ndarray, triangles: np.ndarray, queries: np.ndarray, *,
+                         exact_pairs: int = EXACT_PAIRS) -> tuple[np.ndarray, np.ndarray]:
     """Distance from each query point to a triangle set, and the nearest triangle.
 
-    Open3D's ray-casting scene (Embree, single precision) finds the nearest
-    triangle; the distance to it is then computed again in double precision
-    (:func:`closest_points_on_triangles`).  Centre the coordinates on the
-    model first: a near tie between two triangles is decided to about 1e-7 of
-    the coordinates' size.
+    Up to ``exact_pairs`` query-triangle pairs every pair is measured
+    (:func:`closest_points_on_triangles`, double precision; ties go to the
+    lowest triangle index).  Above, Open3D's ray-casting scene (Embree, single
+    precision) finds the nearest triangle and the distance to it is computed
+    again in double precision.  Centre the coordinates on the model first: a
+    near tie between two triangles is decided to about 1e-7 of the
+    coordinates' size there.
 
     Parameters
     ----------
@@ -34,13 +40,15 @@ def closest_on_triangles(vertices: np.ndarray, triangles: np.ndarray,
     nearest : (q,) int
         Index of the nearest triangle.
     """
-    import open3d as o3d
-
     vertices = np.asarray(vertices, dtype=float)
     triangles = np.asarray(triangles, dtype=np.int64)
     queries = np.asarray(queries, dtype=float).reshape(-1, 3)
     if len(queries) == 0:
         return np.zeros(0), np.zeros(0, dtype=np.int64)
+    if len(queries) * len(triangles) <= exact_pairs:
+        return _every_pair(vertices, triangles, queries)
+    import open3d as o3d
+
     scene = o3d.t.geometry.RaycastingScene()
     scene.add_triangles(o3d.core.Tensor(np.ascontiguousarray(vertices, dtype=np.float32)),
                         o3d.core.Tensor(np.ascontiguousarray(triangles, dtype=np.uint32)))
@@ -49,6 +57,18 @@ def closest_on_triangles(vertices: np.ndarray, triangles: np.ndarray,
     corners = vertices[triangles[nearest]]
     closest = closest_points_on_triangles(queries, corners[:, 0], corners[:, 1], corners[:, 2])
     return np.linalg.norm(queries - closest, axis=1), nearest
+
+
+def _every_pair(vertices: np.ndarray, triangles: np.ndarray, queries: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`closest_on_triangles` by measuring every pair (few queries: bounded by :data:`EXACT_PAIRS`)."""
+    a, b, c = (vertices[triangles[:, k]] for k in range(3))
+    distance = np.empty(len(queries))
+    nearest = np.empty(len(queries), dtype=np.int64)
+    for k, query in enumerate(queries):  # each query vectorised over all triangles
+        d = np.linalg.norm(closest_points_on_triangles(np.broadcast_to(query, a.shape), a, b, c) - query, axis=1)
+        nearest[k] = int(np.argmin(d))
+        distance[k] = d[nearest[k]]
+    return distance, nearest
 
 
 def _dot(u, v):

@@ -42,12 +42,13 @@ def test_regions_of_the_unit_triangle():
     assert np.allclose(got, expect, atol=1e-12)
 
 
-def test_nearest_of_many_triangles_matches_brute_force():
+@pytest.mark.parametrize("exact_pairs", [0, 10**9], ids=["open3d", "every pair"])
+def test_nearest_of_many_triangles_matches_brute_force(exact_pairs):
     rng = np.random.default_rng(3)
     tris = rng.random((300, 3, 3))
     vertices, triangles = tris.reshape(-1, 3), np.arange(900).reshape(-1, 3)
     queries = rng.random((150, 3)) * 2 - 0.5
-    distance, nearest = closest_on_triangles(vertices, triangles, queries)
+    distance, nearest = closest_on_triangles(vertices, triangles, queries, exact_pairs=exact_pairs)
     p = np.repeat(queries, len(tris), axis=0)
     t = np.tile(tris, (len(queries), 1, 1))
     brute = np.linalg.norm(p - closest_points_on_triangles(p, t[:, 0], t[:, 1], t[:, 2]), axis=1)
