@@ -335,7 +335,11 @@ class SurfaceSpec:
     uncertain: a model run as realization k (:class:`Realization`, ``foldmesh
     batch --realizations``) moves its data vertically by a smooth random field
     of that standard deviation and correlation length
-    (:func:`foldmesh.geometry.random_field.depth_field`).
+    (:func:`foldmesh.geometry.random_field.depth_field`).  A triangulated
+    source made of several separate pieces is meshed as surfaces
+    ``NAME.1 ... NAME.k`` (largest first, each its own facet marker;
+    :func:`foldmesh.io.load.split_sources`); ``merge_pieces = True`` keeps one
+    marker, named ``NAME``, for all of them.
     """
 
     name: str
@@ -351,6 +355,7 @@ class SurfaceSpec:
     bounded_by: tuple[str, ...] | None = None
     depth_sigma: float | None = None
     correlation_length: float | None = None
+    merge_pieces: bool = False
     data: Any = None
 
     def __post_init__(self) -> None:
@@ -373,7 +378,8 @@ class SurfaceSpec:
              unfold=_choice(label, "unfold", self.unfold, UNFOLD_METHODS),
              interpolation=_choice(label, "interpolation", self.interpolation, INTERPOLATIONS),
              refine_length=_optional_length(label, "refine_length", self.refine_length), smoothing=smoothing,
-             extend=_flag(label, "extend", self.extend), bounded_by=_names(label, "bounded_by", self.bounded_by),
+             extend=_flag(label, "extend", self.extend), merge_pieces=_flag(label, "merge_pieces", self.merge_pieces),
+             bounded_by=_names(label, "bounded_by", self.bounded_by),
              depth_sigma=_optional_length(label, "depth_sigma", self.depth_sigma, unit="standard deviation "
                                           "(model units)"),
              correlation_length=_optional_length(label, "correlation_length", self.correlation_length))

@@ -23,7 +23,7 @@ from foldmesh.datatypes import PLC, TetMesh
 from foldmesh.geometry.jit import kernels_cached
 from foldmesh.geometry.quality import measure_quality
 from foldmesh.geometry.warmup import compile_kernels
-from foldmesh.io.load import load_surface, load_well
+from foldmesh.io.load import load_surface, load_well, split_sources
 from foldmesh.model import Model
 from foldmesh.report.summary import build_summary
 from foldmesh.tol import Tolerance
@@ -136,18 +136,19 @@ def mesh(model: Model, *, progress: Progress | None = None, isolate: bool = True
         with timer.stage("compile", "compiling kernels (first run only)"):
             compile_kernels()
     with timer.stage("load", f"reading {len(model.surfaces)} surface(s)"):
-        data = [load_surface(spec, origin=origin, tol=tol, realization=model.realization)
-                for spec in model.surfaces]
+        sources = split_sources(model, [load_surface(spec, origin=origin, tol=tol, realization=model.realization)
+                                        for spec in model.surfaces])
         wells = [load_well(spec, origin=origin, tol=tol) for spec in model.wells]
-    size = volume.estimate_size(model, data, wells, box=box)
+    run, data = sources.model, sources.data  # the surfaces meshed: a multi-piece source split into its pieces
+    size = volume.estimate_size(run, data, wells, box=box)
     with timer.stage("estimate", size.describe()):
         volume.check_size(size)
     with timer.stage("surfaces", "fitting surfaces (boundary, parameter plane, interpolation)"):
-        fitted = [surface.fit_surface(spec, d, model=model, box=box, origin=origin, tol=tol)
-                  for spec, d in zip(model.surfaces, data)]
-        sides = surface.fault_blocks(model, [f.sheet for f in fitted], data)
+        fitted = [surface.fit_surface(spec, d, model=run, box=box, origin=origin, tol=tol, marker=marker)
+                  for spec, d, marker in zip(run.surfaces, data, sources.markers)]
+        sides = surface.fault_blocks(run, [f.sheet for f in fitted], data)
         sheets = [f.sheet for f in fitted] + surface.box_face_sheets(
-            box.lower, box.upper, first_marker=len(fitted) + 1, length=model.mesh.refine_length)
+            box.lower, box.upper, first_marker=sources.next_marker, length=model.mesh.refine_length)
     with timer.stage("intersect", f"intersecting {len(sheets)} surfaces pairwise"):
         lengths = [w.refine_length or model.mesh.refine_length for w in model.wells]
         network = plc.build_network(sheets, sides, box, wells=wells, well_lengths=lengths, origin=origin, tol=tol)
@@ -155,7 +156,8 @@ def mesh(model: Model, *, progress: Progress | None = None, isolate: bool = True
         pieces = plc.conform_surfaces(sheets, network, sides, box, min_angle=model.mesh.min_angle, tol=tol,
                                        origin=origin)
     with timer.stage("assemble", "welding and checking the PLC"):
-        assembled = plc.assemble_plc(pieces, sheets, network, origin=origin, tol=tol, units=units)
+        assembled = plc.assemble_plc(pieces, sheets, network, origin=origin, tol=tol, units=units,
+                                     names=sources.names)
     mesher = volume.MESHER_NAMES[model.mesh.mesher]
     with timer.stage("volume", f"{mesher} on {len(assembled.plc.triangles)} triangles (estimate: at most "
                                f"~{size.tets:,} tetrahedra)"):
@@ -173,7 +175,7 @@ def mesh(model: Model, *, progress: Progress | None = None, isolate: bool = True
                                           assembled.plc, tol)
         checks += ["wells_are_mesh_edges"] if assembled.well_ids else []
     summary = build_summary(model, fitted, sheets, sides, network, assembled, tetra, regions, volumes, quality,
-                            checks, wells_report, timer.timings, tol, optimized=optimized)
+                            checks, wells_report, timer.timings, tol, optimized=optimized, pieces=sources.pieces)
     summary["estimate"] = {**asdict(size), "elements": size.elements}
     return _result(tetra, regions, assembled, summary, origin, model.export)
 

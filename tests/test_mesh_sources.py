@@ -215,9 +215,8 @@ def test_overturned_fold_source_is_refused():
         mesh(model)
 
 
-def test_several_pieces_are_refused():
+def test_several_pieces_are_split_into_surfaces():
     vertices, faces = l_patch(150.0, offset=(0, 0, -500.0))
     two = np.vstack([vertices * [0.4, 0.4, 1], vertices * [0.4, 0.4, 1] + [600, 600, 0]])
     model = _box_model(SurfaceSpec("twins", data=TriSurface(two, np.vstack([faces, faces + len(vertices)]))))
-    with pytest.raises(SurfaceError, match="'twins' is made of 2 separate pieces"):
-        mesh(model)
+    assert sorted(mesh(model).surface_names.values())[-2:] == ["twins.1", "twins.2"]

@@ -15,11 +15,17 @@ import numpy as np
 
 from foldmesh.geometry.jit import njit
 
-__all__ = ["tet_volumes", "radius_edge_ratio", "dihedral_angles", "aspect_ratio", "statistics", "quality_summary",
+__all__ = ["triangle_areas", "tet_volumes", "radius_edge_ratio", "dihedral_angles", "aspect_ratio", "statistics", "quality_summary",
            "tet_measures", "measure_quality",
            "bounds_met"]
 
 _EDGES = np.array([[0, 1], [0, 2], [0, 3], [1, 2], [1, 3], [2, 3]])
+
+
+def triangle_areas(vertices: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    """Areas of (m, 3) triangles on (n, 3) vertices, shape (m,)."""
+    a, b, c = (vertices[triangles[:, k]] for k in range(3))
+    return 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1)
 
 
 def tet_volumes(points: np.ndarray, tets: np.ndarray) -> np.ndarray:

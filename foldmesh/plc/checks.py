@@ -12,14 +12,9 @@ from foldmesh.datatypes import PLC
 from foldmesh.errors import PLCError
 from foldmesh.plc.assemble import edge_incidence
 from foldmesh.geometry.intersect import self_intersections
+from foldmesh.geometry.quality import triangle_areas
 
 __all__ = ["check_plc", "triangle_areas"]
-
-
-def triangle_areas(vertices: np.ndarray, triangles: np.ndarray) -> np.ndarray:
-    """Areas of (m, 3) triangles, shape (m,)."""
-    a, b, c = (vertices[triangles[:, k]] for k in range(3))
-    return 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1)
 
 
 def check_plc(

@@ -39,7 +39,8 @@ class AssembledPLC:
     well_ids: list = field(default_factory=list)
 
 
-def assemble_plc(pieces, sheets, network: Network, *, origin, tol: Tolerance, units=()) -> AssembledPLC:
+def assemble_plc(pieces, sheets, network: Network, *, origin, tol: Tolerance, units=(),
+                 names: dict | None = None) -> AssembledPLC:
     """Weld the conformed surfaces, check the PLC and attach the well chains.
 
     Parameters
@@ -55,6 +56,9 @@ def assemble_plc(pieces, sheets, network: Network, *, origin, tol: Tolerance, un
     units : sequence of UnitSpec
         Seeds in local coordinates: checked against the PLC
         (:func:`foldmesh.plc.seeds.check_seeds`) before any volume meshing.
+    names : dict, optional
+        Facet marker -> name where it is not the sheet's name (the pieces of a
+        merged multi-piece source share a marker named after the source).
 
     Raises
     ------
@@ -63,7 +67,7 @@ def assemble_plc(pieces, sheets, network: Network, *, origin, tol: Tolerance, un
     ModelError
         A seed lies on a surface, or two units' seeds share a compartment.
     """
-    names = {s.marker: s.name for s in sheets}
+    names = {s.marker: s.name for s in sheets} | dict(names or {})
     complex_ = weld(pieces, tol=tol.merge_distance)
     finite = {s.marker for s in sheets if s.finite}
     checks = check_plc(complex_, names, min_area=tol.min_area, tol=tol.intersect_distance, origin=origin,

@@ -19,7 +19,8 @@ from foldmesh.boundary import mesh_loops
 from foldmesh.datatypes import PointCloud, TriSurface
 from foldmesh.errors import SurfaceError
 from foldmesh.io.registry import polyline_extensions, surface_extensions
-from foldmesh.surface.triangulated import count_pieces
+from foldmesh.geometry.pieces import split_pieces
+from foldmesh.geometry.quality import triangle_areas
 from foldmesh.unfold import planarity
 
 __all__ = ["describe_file", "format_description", "PLANAR_RATIO"]
@@ -40,7 +41,14 @@ def _loops(vertices: np.ndarray, faces: np.ndarray, name: str) -> dict:
         return {"count": None, "problem": str(exc)}
     lengths = [float(np.linalg.norm(vertices[loop] - vertices[np.roll(loop, -1)], axis=1).sum()) for loop in loops]
     return {"count": len(loops), "vertices": [len(loop) for loop in loops], "lengths": lengths,
-            "pieces": count_pieces(len(vertices), faces)}
+            "pieces": len(split_pieces(vertices, faces))}
+
+
+def _pieces(vertices: np.ndarray, faces: np.ndarray) -> list[dict]:
+    """The separate pieces, largest first, as a model meshes them (surface ``NAME`` as ``NAME.1 ... NAME.k``)."""
+    return [{"piece": i + 1, "vertices": len(v), "triangles": len(f),
+             "area": float(triangle_areas(v, f).sum()), "bounding_box": _box(v)}
+            for i, (v, f) in enumerate(split_pieces(vertices, faces))]
 
 
 def describe_file(path) -> dict:
@@ -61,7 +69,11 @@ def describe_file(path) -> dict:
         ``vertices`` and ``lengths``, outer first; or ``problem``: the reason
         the boundary is not a set of loops), ``bounding_box`` (``lower``,
         ``upper``, ``diagonal``), ``planarity_ratio`` (s3/s2), and for GOCAD
-        files ``objects`` (name, type, vertices, triangles or segments, parts).
+        files ``objects`` (name, type, vertices, triangles or segments, parts); a
+        surface of several separate pieces has ``pieces`` (per piece, largest
+        first: its number ``piece`` (surface ``NAME`` of a model meshes it as
+        ``NAME.<piece>``), ``vertices``, ``triangles``,
+        ``area``, ``bounding_box``).
 
     Raises
     ------
@@ -95,6 +107,9 @@ def describe_file(path) -> dict:
         points = data.vertices
         info.update(kind="surface", points=len(points), triangles=len(data.faces),
                     boundary_loops=_loops(points, data.faces, data.name))
+        parts = _pieces(points, data.faces)
+        if len(parts) > 1:
+            info["pieces"] = parts
     else:
         assert isinstance(data, PointCloud)
         points = data.points
@@ -135,6 +150,14 @@ def format_description(info: dict) -> list[str]:
             parts = [f"{n} vertices, length {_num(length)}" for n, length in zip(loops["vertices"], loops["lengths"])]
             pieces = f" in {loops['pieces']} separate pieces" if loops["pieces"] > 1 else ""
             out.append(f"boundary loops: {loops['count']}{pieces} (largest first: " + "; ".join(parts) + ")")
+    for piece in info.get("pieces", []):
+        lo, hi = piece["bounding_box"]["lower"], piece["bounding_box"]["upper"]
+        out.append(f"  piece {piece['piece']}: {piece['triangles']} triangles, {piece['vertices']} vertices, area "
+                   f"{_num(piece['area'])}, " + ", ".join(f"{axis} {_num(a)} .. {_num(b)}"
+                                                          for axis, a, b in zip("xyz", lo, hi)))
+    if info.get("pieces"):
+        out.append(f"  (a [[surface]] NAME of this source meshes piece i as its own surface NAME.i, largest first; "
+                   "merge_pieces = true keeps one marker for all)")
     box = info["bounding_box"]
     out.append("bounding box: " + ", ".join(f"{axis} {_num(lo)} .. {_num(hi)}"
                                             for axis, lo, hi in zip("xyz", box["lower"], box["upper"]))

@@ -14,11 +14,11 @@ from foldmesh.model import Model, model_hash
 from foldmesh.plc.checks import triangle_areas
 from foldmesh.tol import EXTENDED_AREA
 
-__all__ = ["build_summary", "fit_report", "model_dict"]
+__all__ = ["build_summary", "fit_report", "piece_report", "model_dict"]
 
 
 def build_summary(model: Model, fitted, sheets, sides: dict, network, assembled, tetra, regions, volumes, quality,
-                  checks, wells, timings, tol, optimized=None) -> dict:
+                  checks, wells, timings, tol, optimized=None, pieces=()) -> dict:
     """The summary of one run (local coordinates), as written to summary.json.
 
     Parameters
@@ -45,6 +45,8 @@ def build_summary(model: Model, fitted, sheets, sides: dict, network, assembled,
     tol : Tolerance
     optimized : Optimized, optional
         The optimisation stage's result: ``quality.optimization`` and its warnings.
+    pieces : tuple of dict
+        :attr:`foldmesh.io.load.Sources.pieces`: the multi-piece sources and how they were split.
     """
     from foldmesh import __version__
 
@@ -52,8 +54,10 @@ def build_summary(model: Model, fitted, sheets, sides: dict, network, assembled,
     areas = triangle_areas(points, faces)
     surfaces = []
     for k, sheet in enumerate(sheets):
+        if any(entry["marker"] == sheet.marker for entry in surfaces):
+            continue  # a further piece of a merged multi-piece source: counted in its first piece's entry
         mine = markers == sheet.marker
-        entry = {"name": sheet.name, "marker": sheet.marker, "role": sheet.role,
+        entry = {"name": assembled.names.get(sheet.marker, sheet.name), "marker": sheet.marker, "role": sheet.role,
                  "triangles": int(mine.sum()), "area": float(areas[mine].sum())}
         if k < len(fitted):
             entry.update(fit_report(fitted[k], points, faces[mine]))
@@ -62,6 +66,7 @@ def build_summary(model: Model, fitted, sheets, sides: dict, network, assembled,
             if sheet.finite:
                 entry["line_ends_on_boundary"] = network.tips.get(k, 0)
         surfaces.append(entry)
+    pieces = [piece_report(source, surfaces) for source in pieces]
     mats = []
     for m in regions.materials:
         sel = regions.material_ids == m["material_id"]
@@ -76,6 +81,7 @@ def build_summary(model: Model, fitted, sheets, sides: dict, network, assembled,
                    "intersection_lines": len(network.lines), "triple_points": int(len(network.triple_points)),
                    "compartments": int(len(np.unique(regions.compartments)))},
         "surfaces": surfaces,
+        **({"pieces": pieces} if pieces else {}),
         "materials": mats,
         "total_volume": float(volumes.sum()),
         "quality": quality,
@@ -87,6 +93,24 @@ def build_summary(model: Model, fitted, sheets, sides: dict, network, assembled,
         "tolerance": {"scale": tol.scale, "merge": tol.merge_distance, "snap": tol.snap_distance},
         "wells": wells,
     }
+
+
+def piece_report(source: dict, surfaces: list[dict]) -> dict:
+    """summary.json's entry for one multi-piece source; its pieces' surface entries get ``piece_of`` and ``input_area``.
+
+    ``areas`` are the meshed areas of the pieces (clipped to the domain), ``input_areas`` those of the input.
+    """
+    entries = {e["name"]: e for e in surfaces}
+    out = dict(source)
+    if source["merged"]:
+        entry = entries[source["name"]]
+        entry.update(pieces=source["pieces"], input_area=float(sum(source["input_areas"])))
+        out["areas"] = [entry["area"]]
+        return out
+    for name, area in zip(source["surfaces"], source["input_areas"]):
+        entries[name].update(piece_of=source["name"], input_area=area)
+    out["areas"] = [entries[name]["area"] for name in source["surfaces"]]
+    return out
 
 
 def fit_report(fit, points, faces) -> dict:
@@ -124,6 +148,7 @@ def model_dict(model: Model) -> dict:
         "surfaces": [{"name": s.name, "role": s.role, "source": str(s.source) if s.source else None,
                       "refine_length": model.refine_length(s), "interpolation": s.interpolation,
                       "boundary": s.boundary, "unfold": s.unfold,
+                      **({"merge_pieces": True} if s.merge_pieces else {}),
                       **({"depth_sigma": s.depth_sigma, "correlation_length": s.correlation_length}
                          if s.depth_sigma is not None else {})} for s in model.surfaces],
         "units": [{"name": u.name, "material_id": u.material_id, "seeds": [list(p) for p in u.seeds]}

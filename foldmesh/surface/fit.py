@@ -39,7 +39,7 @@ SIDE_SAMPLE = 2000
 
 
 def fit_surface(spec: SurfaceSpec, data: PointCloud | TriSurface, *, model: Model, box: Box, origin,
-                tol: Tolerance) -> FittedSurface:
+                tol: Tolerance, marker: int | None = None) -> FittedSurface:
     """Fit one surface of the model to its data (local coordinates).
 
     Parameters
@@ -48,12 +48,14 @@ def fit_surface(spec: SurfaceSpec, data: PointCloud | TriSurface, *, model: Mode
     data : PointCloud or TriSurface
         From :func:`foldmesh.io.load.load_surface`.
     model : Model
-        For the surface's marker (its position in the model) and refine length.
+        For the surface's refine length, and its marker (its position in the model) unless ``marker`` is given.
     box : Box
         The domain in local coordinates.
     origin : (3,) float
         The local origin, for messages in model coordinates.
     tol : Tolerance
+    marker : int, optional
+        Its facet marker (:attr:`foldmesh.io.load.Sources.markers`: pieces of a merged source share one).
 
     Raises
     ------
@@ -70,7 +72,8 @@ def fit_surface(spec: SurfaceSpec, data: PointCloud | TriSurface, *, model: Mode
                            f"{list(domain.lower) + list(domain.upper)} (its points span "
                            f"{(lo + origin).round(3).tolist()} to {(hi + origin).round(3).tolist()}); check its "
                            "coordinates (units, UTM zone, z up vs depth) or the domain")
-    marker = 1 + [s.name for s in model.surfaces].index(spec.name)
+    if marker is None:
+        marker = 1 + [s.name for s in model.surfaces].index(spec.name)
     length = model.refine_length(spec)
     check_face_contact(spec.name, pts, box, length=length, origin=origin, tol=tol)
     if isinstance(data, TriSurface):
