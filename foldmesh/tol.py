@@ -19,6 +19,7 @@ import numpy as np
 from foldmesh.errors import InputError
 
 __all__ = [
+    "LOOP_SNAP",
     "Tolerance",
     "EDGE_ON_AREA",
     "VERTEX_SLACK",
@@ -65,6 +66,11 @@ FACE_CONTACT_AREA = 1.0
 #: rewrites its tetrahedra: they must tile the same region, so the sum changes by round-off only (~1e-15); a lost or
 #: moved surface triangle changes it by a tetrahedron's share, ~1e-5 at any practical refine length.
 OPTIMIZED_VOLUME = 1e-9
+#: Distance (in refine lengths of a finite surface) within which a chord of one of its lines and a chord of its own
+#: boundary loop touch: Triangle cannot keep two constraints that cross or touch without a shared vertex, and a
+#: node closer than this to a constraint gives triangles a thousand times smaller than asked for; the loop (a free
+#: edge) then moves by at most this much onto the line (foldmesh.plc.merge).
+LOOP_SNAP = 1e-3
 
 
 @dataclass(frozen=True)

@@ -1,4 +1,4 @@
-"""Separate pieces of a triangulated surface: which triangles belong together, split largest first.
+"""Topology of a triangulated surface: its separate pieces (split largest first) and its interior edges.
 
 A GOCAD fault file of a community fault model often holds several separate
 patches of one fault in one TSurf (the Newport-Inglewood fault of the SCEC
@@ -16,7 +16,7 @@ from scipy.sparse.csgraph import connected_components
 
 from foldmesh.geometry.quality import triangle_areas
 
-__all__ = ["piece_labels", "split_pieces"]
+__all__ = ["piece_labels", "split_pieces", "interior_edges"]
 
 
 def piece_labels(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
@@ -57,3 +57,10 @@ def split_pieces(vertices: np.ndarray, faces: np.ndarray) -> list[tuple[np.ndarr
         renumber[used] = np.arange(len(used))
         out.append((vertices[used], renumber[mine]))
     return out
+
+
+def interior_edges(faces: np.ndarray) -> np.ndarray:
+    """The (e, 2) vertex pairs (sorted) of a triangulation's edges shared by two or more triangles."""
+    edges = np.sort(np.asarray(faces, dtype=np.int64)[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
+    unique, counts = np.unique(edges, axis=0, return_counts=True)
+    return unique[counts > 1]

@@ -6,7 +6,7 @@ import numpy as np
 
 from foldmesh.geometry.jit import njit
 
-__all__ = ["segment_crossings", "clip_polyline", "polyline_segments"]
+__all__ = ["segment_crossings", "clip_polyline", "polyline_segments", "points_on_segments", "split_segments"]
 
 
 def clip_polyline(points: np.ndarray, closed: bool, lower, upper):
@@ -106,3 +106,59 @@ def segment_crossings(a: np.ndarray, b: np.ndarray, *, eps: float) -> np.ndarray
 def polyline_segments(points: np.ndarray, closed: bool) -> np.ndarray:
     nxt = np.roll(points, -1, axis=0) if closed else points[1:]
     return np.stack([points[: len(nxt)], nxt], axis=1)
+
+
+def points_on_segments(segments: np.ndarray, points: np.ndarray, *, eps: float) -> np.ndarray:
+    """Which points lie on which 2D segments, away from their ends.
+
+    Parameters
+    ----------
+    segments : (m, 2, 2) float
+    points : (n, 2) float
+    eps : float
+        A point within ``eps`` of a segment lies on it, unless it is within
+        ``eps`` of one of the segment's ends.
+
+    Returns
+    -------
+    (k, 3) float
+        Rows ``(segment, point, t)``, ``t`` the parameter along the segment, sorted by segment then ``t``.
+    """
+    from scipy.spatial import cKDTree
+
+    segments, points = np.asarray(segments, float).reshape(-1, 2, 2), np.asarray(points, float).reshape(-1, 2)
+    if len(segments) == 0 or len(points) == 0:
+        return np.zeros((0, 3))
+    a, d = segments[:, 0], segments[:, 1] - segments[:, 0]
+    length = np.linalg.norm(d, axis=1)
+    near = cKDTree(points).query_ball_point(a + 0.5 * d, 0.5 * length + eps)
+    counts = np.fromiter((len(n) for n in near), dtype=np.int64, count=len(near))
+    seg = np.repeat(np.arange(len(segments)), counts)
+    pt = np.fromiter((i for n in near for i in n), dtype=np.int64, count=int(counts.sum()))
+    t = np.einsum("kd,kd->k", points[pt] - a[seg], d[seg]) / np.maximum(length[seg] ** 2, 1e-300)
+    foot = a[seg] + t[:, None] * d[seg]
+    on = (np.linalg.norm(points[pt] - foot, axis=1) <= eps) & (t * length[seg] > eps) & ((1 - t) * length[seg] > eps)
+    rows = np.column_stack([seg[on], pt[on], t[on]])
+    return rows[np.lexsort((rows[:, 2], rows[:, 0]))]
+
+
+def split_segments(segments: np.ndarray, on: np.ndarray) -> np.ndarray:
+    """(m, 2) int segments split at the points ``on`` lies on (rows ``(segment, point, t)`` sorted, as
+    :func:`points_on_segments` gives them, ``point`` a vertex index): (m', 2) int."""
+    segments = np.asarray(segments, dtype=np.int64).reshape(-1, 2)
+    if len(on) == 0:
+        return segments
+    seg, pt = on[:, 0].astype(np.int64), on[:, 1].astype(np.int64)
+    # Each split segment becomes the chain start, its points in order, end.
+    counts = np.bincount(seg, minlength=len(segments))
+    chain_len = counts + 2
+    starts = np.concatenate([[0], np.cumsum(chain_len)[:-1]])
+    chain = np.empty(int(chain_len.sum()), dtype=np.int64)
+    chain[starts] = segments[:, 0]
+    chain[starts + chain_len - 1] = segments[:, 1]
+    offset = np.cumsum(counts) - counts
+    order_in_seg = np.arange(len(seg)) - offset[seg]
+    chain[starts[seg] + 1 + order_in_seg] = pt
+    last = np.zeros(len(chain), dtype=bool)
+    last[starts + chain_len - 1] = True
+    return np.column_stack([chain[:-1][~last[:-1]], chain[1:][~last[:-1]]])

@@ -15,6 +15,7 @@ import numpy as np
 
 from foldmesh.errors import IntersectionError
 from foldmesh.model import Box
+from foldmesh.plc.merge import merge_loop_crossings
 from foldmesh.plc.network import Line, insert_triple_points, intersection_lines, loop_lines, resample_lines
 from foldmesh.plc.wells import WellChains, well_chains
 from foldmesh.surface import MeshSheet, kept_side
@@ -88,12 +89,31 @@ def build_network(sheets, sides: dict, box: Box, *, wells=(), well_lengths=(), o
     rings = {k: s.rings(0.5 * s.length) for k, s in enumerate(sheets) if s.finite}
     loops, tips = loop_lines(lines, rings, tol=tol.snap_distance)
     loops = _keep_mesh_vertices(loops, sheets)
+    lines = resample_lines(_keep_input_crossings(lines, sheets),
+                           [min(sheets[a].length, sheets[b].length) for a, b in (l.pair for l in lines)])
+    loops = resample_lines(loops, [sheets[line.pair[0]].length for line in loops])
+    lines, loops, cuts = merge_loop_crossings(lines, loops, sheets, tol=tol.snap_distance)
+    tips = {k: count + cuts.get(k, 0) for k, count in tips.items()}
     every = lines + loops
-    every = resample_lines(every, [min(sheets[a].length, sheets[b].length) for a, b in (l.pair for l in every)])
     chains = well_chains(wells, well_lengths, meshes, box,
                          accept=lambda k, points: kept_side(points, sides.get(k, []), sheets),
                          names=[s.name for s in sheets], tol=tol)
     return Network(every, len(lines), triple, tips, chains, meshes)
+
+
+def _keep_input_crossings(lines: list[Line], sheets) -> list[Line]:
+    """Lines on a triangulated surface keep every node: each is where the line crosses an input edge.
+
+    Every segment then lies inside one input triangle of the surface, so it
+    lies on the input surface and crosses no input edge (which the conform
+    stage keeps as constraints); resampling only subdivides long segments.
+    """
+    out = []
+    for line in lines:
+        if any(isinstance(sheets[k], MeshSheet) for k in line.pair):
+            line = Line(line.pair, line.points, line.closed, np.arange(len(line.points), dtype=np.int64))
+        out.append(line)
+    return out
 
 
 def _keep_mesh_vertices(loops: list[Line], sheets) -> list[Line]:

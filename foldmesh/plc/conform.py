@@ -10,14 +10,18 @@ from __future__ import annotations
 
 import numpy as np
 
+from scipy.spatial import cKDTree
+
 from foldmesh import boundary
+from foldmesh.geometry.pieces import interior_edges
+from foldmesh.geometry.segments import points_on_segments, split_segments
 from foldmesh.model import Box
 from foldmesh.plc.assemble import unique_rows
 from foldmesh.plc.build import Network
-from foldmesh.surface import kept_side, triangulate
-from foldmesh.tol import Tolerance
+from foldmesh.surface import MeshSheet, kept_side, triangulate
+from foldmesh.tol import LOOP_SNAP, Tolerance
 
-__all__ = ["surface_constraints", "conform_surfaces", "conform_sheet"]
+__all__ = ["surface_constraints", "conform_surfaces", "conform_sheet", "with_input_edges"]
 
 
 def conform_surfaces(sheets, network: Network, sides: dict, box: Box, *, min_angle: float,
@@ -57,7 +61,10 @@ def conform_sheet(sheet, index: int, lines, outline_corners: np.ndarray, *, min_
 
     A finite sheet is bounded by its own loops (which are among its lines);
     an unbounded one by its outline around ``outline_corners``.  Triangles in
-    the holes of a sheet with several loops are dropped.
+    the holes of a sheet with several loops are dropped.  A triangulated
+    source keeps every input vertex and edge (:func:`with_input_edges`): its
+    triangles are a refinement of the input triangles, so it lies exactly on
+    the input surface and meets the other surfaces exactly along its lines.
 
     Returns
     -------
@@ -66,6 +73,8 @@ def conform_sheet(sheet, index: int, lines, outline_corners: np.ndarray, *, min_
     """
     outline = np.zeros((0, 2)) if sheet.finite else sheet.outline(outline_corners, sheet.length)
     uv, xyz, segments = surface_constraints(lines, index, sheet.to_uv, outline, points=points)
+    if isinstance(sheet, MeshSheet):
+        uv, xyz, segments = with_input_edges(sheet, uv, xyz, segments, eps=LOOP_SNAP * sheet.length)
     tri_uv, triangles = triangulate(uv, segments, length=sheet.length, min_angle=min_angle, snap=tol.quantize,
                                     name=sheet.name, stage="conform",
                                     locate=lambda p: sheet.lift(p) + np.asarray(origin, dtype=float))
@@ -126,3 +135,37 @@ def surface_constraints(lines, surface: int, to_uv, outline_uv: np.ndarray, poin
     uv = np.vstack([to_uv(xyz), outline_uv]) if len(xyz) else outline_uv
     xyz = np.vstack([xyz, np.full((m, 3), np.nan)])
     return uv, xyz, segments
+
+
+def with_input_edges(sheet, uv: np.ndarray, xyz: np.ndarray, segments: np.ndarray, *, eps: float):
+    """A triangulated sheet's constraints plus its input vertices and interior edges.
+
+    Input vertices within ``eps`` (in the parameter plane) of a constraint
+    node are that node; the others are added with their exact coordinates.
+    Interior input edges are split at the constraint nodes that lie on them
+    (the intersection lines cross the input edges at their nodes: the lines
+    were cut from the input triangles and keep those nodes).
+
+    Returns
+    -------
+    uv, xyz, segments
+        As :func:`surface_constraints` returns them, extended.
+    """
+    vertices = np.asarray(sheet.vertices, dtype=float)
+    used = np.unique(sheet.faces)
+    vertex_uv = sheet.to_uv(vertices[used])
+    node = np.full(len(vertices), -1, dtype=np.int64)
+    if len(uv):
+        dist, nearest = cKDTree(uv).query(vertex_uv)
+        close = dist <= eps
+        node[used[close]] = nearest[close]
+    fresh = used[node[used] < 0]
+    node[fresh] = len(uv) + np.arange(len(fresh))
+    uv = np.vstack([uv, sheet.to_uv(vertices[fresh])]) if len(fresh) else uv
+    xyz = np.vstack([xyz, vertices[fresh]]) if len(fresh) else xyz
+    edges = node[interior_edges(sheet.faces)]
+    edges = edges[edges[:, 0] != edges[:, 1]]
+    edges = split_segments(edges, points_on_segments(uv[edges], uv, eps=eps))
+    segments = np.vstack([segments, edges])
+    segments = np.unique(np.sort(segments, axis=1), axis=0)
+    return uv, xyz, segments[segments[:, 0] != segments[:, 1]]

@@ -20,7 +20,8 @@ from foldmesh.geometry.resample import resample_loop, resample_polyline
 from foldmesh.geometry.segments import clip_polyline, polyline_segments, segment_crossings
 from foldmesh.tol import TRIPLE_POINT_REACH
 
-__all__ = ["Line", "intersection_lines", "insert_triple_points", "resample_lines", "loop_lines"]
+__all__ = ["Line", "intersection_lines", "insert_triple_points", "insert_nodes", "nearest_line", "resample_lines",
+           "loop_lines"]
 
 log = logging.getLogger(__name__)
 
@@ -143,7 +144,7 @@ def insert_triple_points(lines: list[Line], to_uv, *, tol: float, origin=(0.0, 0
                     found.append(p)
                     inserts[kx].append((int(i), s, p))
                     inserts[ky].append((int(j), t, p))
-                    third = _find_line((min(b, c), max(b, c)), p, lines, tol)
+                    third = nearest_line((min(b, c), max(b, c)), p, lines, tol)
                     if third is None:
                         label = [names[k] if names else k for k in (a, b, c)]
                         log.warning("triple point %s of surfaces %s has no line between the other two",
@@ -151,7 +152,7 @@ def insert_triple_points(lines: list[Line], to_uv, *, tol: float, origin=(0.0, 0
                         continue
                     kz, seg, u = third
                     inserts[kz].append((seg, u, p))
-    new_lines = [_insert(line, ins, tol) for line, ins in zip(lines, inserts)]
+    new_lines = [insert_nodes(line, ins, tol) for line, ins in zip(lines, inserts)]
     triple = np.array(found).reshape(-1, 3)
     return new_lines, triple
 
@@ -173,7 +174,8 @@ def _nearest_segment(segments: np.ndarray, p: np.ndarray) -> tuple[int, float, f
     return i, float(t[i]), float(dist[i])
 
 
-def _find_line(pair, p, lines, tol):
+def nearest_line(pair, p, lines, tol):
+    """The line of ``pair`` nearest to ``p`` within ``TRIPLE_POINT_REACH * tol``: (line index, segment, parameter) or None."""
     best = None
     for k, line in enumerate(lines):
         if line.pair != pair:
@@ -186,7 +188,11 @@ def _find_line(pair, p, lines, tol):
     return best[1], best[2], best[3]
 
 
-def _insert(line: Line, inserts, tol: float) -> Line:
+def insert_nodes(line: Line, inserts, tol: float) -> Line:
+    """The line with the points of ``inserts`` ``[(segment, parameter, point (3,)), ...]`` as fixed nodes.
+
+    A point within ``tol`` of a segment's end replaces that node; several points at one place give one node.
+    """
     points = line.points.copy()
     fixed = set(int(f) for f in line.fixed)
     if not inserts:
@@ -267,6 +273,6 @@ def loop_lines(lines: list[Line], rings: dict[int, list[np.ndarray]], *, tol: fl
                 if dist <= tol:
                     inserts.append((i, t, p))
             count += len(inserts)
-            out.append(_insert(Line((k, k), loop, True, np.zeros(0, dtype=np.int64)), inserts, tol))
+            out.append(insert_nodes(Line((k, k), loop, True, np.zeros(0, dtype=np.int64)), inserts, tol))
         ends[k] = count
     return out, ends

@@ -139,7 +139,8 @@ def _fit_mesh(spec: SurfaceSpec, data: TriSurface, marker: int, length: float, o
     pts = data.vertices
     frame, _ = unfold.parameterize(pts, method="pca")
     loops = boundary.mesh_loops(pts, data.faces, name=spec.name, origin=origin)
-    sheet = sheet_from_mesh(spec.name, marker, spec.role, pts, data.faces, loops, frame, length, unfold=spec.unfold)
+    sheet = sheet_from_mesh(spec.name, marker, spec.role, pts, data.faces, loops, frame, length, unfold=spec.unfold,
+                            origin=origin)
     edges = pts[data.faces] - pts[np.roll(data.faces, -1, axis=1)]
     return FittedSurface(sheet, sheet.to_uv(sheet.loops[0]), unfold.planarity(pts), len(pts),
                          float(np.median(np.linalg.norm(edges, axis=2))), "mesh",

@@ -94,7 +94,7 @@ class SurfaceProjection:
 
     @classmethod
     def from_mesh(cls, frame: PlaneFrame, vertices, faces, *, name: str = "surface",
-                  check: bool = True) -> "SurfaceProjection":
+                  check: bool = True, origin=(0.0, 0.0, 0.0)) -> "SurfaceProjection":
         """The projection of a triangulated surface onto ``frame``'s plane.
 
         Parameters
@@ -109,6 +109,8 @@ class SurfaceProjection:
         check : bool
             Raise :class:`~foldmesh.errors.UnfoldError` when the projection is
             not one-to-one (see :meth:`folds`).
+        origin : (3,) float
+            The vertices' frame origin in the user's frame (messages give places there).
         """
         local = frame.to_local(np.asarray(vertices, dtype=float))
         faces = np.asarray(faces, dtype=np.int64)
@@ -140,7 +142,7 @@ class SurfaceProjection:
         projection = cls(uv, np.ascontiguousarray(local[:, 2]), faces, name, lower, cell, shape, starts,
                          owner[order], cKDTree(tri.mean(axis=1)))
         if check:
-            projection._raise_if_folded(frame)
+            projection._raise_if_folded(frame, origin)
         return projection
 
     # --- location -------------------------------------------------------------------------
@@ -279,15 +281,15 @@ class SurfaceProjection:
         overlap[point[other][strictly]] = True
         return np.flatnonzero(flat | turned | overlap)
 
-    def _raise_if_folded(self, frame: PlaneFrame) -> None:
+    def _raise_if_folded(self, frame: PlaneFrame, origin=(0.0, 0.0, 0.0)) -> None:
         bad = self.folds()
         if bad.size:
             where = frame.to_model(np.column_stack([self.uv[self.faces[bad[0]]].mean(axis=0)[None, :],
-                                                    [self.w[self.faces[bad[0]]].mean()]]))[0]
+                                                    [self.w[self.faces[bad[0]]].mean()]]))[0] + np.asarray(origin)
             raise UnfoldError(
                 f"surface {self.name!r}: its projection onto the best-fit plane folds over ({bad.size} of "
                 f"{len(self.faces)} triangles overlap or are seen edge-on, first near "
-                f"{[float(f'{c:.6g}') for c in where]}); a triangulated surface is remeshed in that plane, so it "
+                f"{[float(f'{c:.10g}') for c in where]}); a triangulated surface is remeshed in that plane, so it "
                 "must not overhang itself — split it into pieces that do not (one [[surface]] each), or give its "
                 "vertices as a cloud with as_points = true"
             )

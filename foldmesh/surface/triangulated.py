@@ -30,7 +30,7 @@ def count_pieces(n: int, faces: np.ndarray) -> int:
 
 
 def sheet_from_mesh(name: str, marker: int, role: str, vertices, faces, loops, frame: PlaneFrame, length: float,
-                    *, unfold: str = "auto") -> MeshSheet:
+                    *, unfold: str = "auto", origin=(0.0, 0.0, 0.0)) -> MeshSheet:
     """The sheet of a triangulated surface.
 
     Parameters
@@ -49,6 +49,8 @@ def sheet_from_mesh(name: str, marker: int, role: str, vertices, faces, loops, f
         ``"isomap"``: an :class:`UnfoldedMeshSheet` in an unfolded map of the
         triangles.  ``"auto"``: PCA unless its projection folds over, the
         unfolded map then.
+    origin : (3,) float
+        The vertices' frame origin in the user's frame (messages give places there).
 
     Raises
     ------
@@ -69,17 +71,17 @@ def sheet_from_mesh(name: str, marker: int, role: str, vertices, faces, loops, f
     if pieces > 1:
         raise SurfaceError(
             f"surface {name!r} is made of {pieces} separate pieces (it has {len(loops)} boundary loops); "
-            "give each piece its own [[surface]] (foldmesh.io.gocad.read_objects splits a GOCAD file with "
-            "several objects), or set as_points = true"
+            "a model splits such a source into surfaces NAME.1 ... NAME.k (foldmesh.io.load.split_sources); "
+            "give each piece its own sheet, or set as_points = true"
         )
     indices = tuple(np.asarray(loop, dtype=np.int64) for loop in loops)
     rings = tuple(vertices[loop] for loop in indices)
     if unfold != "isomap":
         try:
-            height = SurfaceProjection.from_mesh(frame, vertices, faces, name=name)
+            height = SurfaceProjection.from_mesh(frame, vertices, faces, name=name, origin=origin)
             return MeshSheet(name, marker, role, frame, height, length, rings, vertices, faces, indices)
         except UnfoldError:
             if unfold == "pca":
                 raise
-    height = MeshMapProjection.from_mesh(vertices, faces, name=name)
+    height = MeshMapProjection.from_mesh(vertices, faces, name=name, origin=origin)
     return UnfoldedMeshSheet(name, marker, role, frame, height, length, rings, vertices, faces, indices)

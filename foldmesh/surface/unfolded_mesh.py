@@ -67,41 +67,61 @@ class MeshMapProjection:
     method = "mesh"
 
     @classmethod
-    def from_mesh(cls, vertices, faces, *, name: str = "surface") -> "MeshMapProjection":
+    def from_mesh(cls, vertices, faces, *, name: str = "surface", origin=(0.0, 0.0, 0.0)) -> "MeshMapProjection":
         """Unfold a triangulated surface and check that its map is one-to-one.
+
+        The as-rigid-as-possible map (:func:`~foldmesh.unfold.mesh_unfold.mesh_unfolding`) when it is
+        one-to-one; else (a few triangles overlapping where a listric fault curls over, or a boundary flap) a
+        map that is one-to-one by construction and as rigid as that allows
+        (:func:`~foldmesh.unfold.mesh_unfold.one_to_one_unfolding`).
 
         Parameters
         ----------
         vertices : (n, 3) float
         faces : (m, 3) int
         name : str
+        origin : (3,) float
+            The vertices' frame origin in the user's frame (messages give places there).
 
         Raises
         ------
         UnfoldError
-            The map folds over (triangles flipped or overlapping in it).
+            Neither map is one-to-one (a surface with holes whose map overlaps, a closed-around surface).
         """
-        from foldmesh.unfold.mesh_unfold import mesh_unfolding
+        from foldmesh.unfold.mesh_unfold import mesh_unfolding, one_to_one_unfolding
 
         vertices = np.asarray(vertices, dtype=float)
-        uv, faces = mesh_unfolding(vertices, faces, name=name)
+        uv, oriented = mesh_unfolding(vertices, faces, name=name)
+        projection, flipped, bad = cls._checked(vertices, uv, oriented, name)
+        if not (flipped or bad.size):
+            return projection
+        try:
+            uv, oriented = one_to_one_unfolding(vertices, faces, name=name)
+        except UnfoldError:
+            pass
+        else:
+            repaired, again, still = cls._checked(vertices, uv, oriented, name)
+            if not (again or still.size):
+                return repaired
+        first = bad[0] if bad.size else 0
+        where = vertices[oriented[first]].mean(axis=0) + np.asarray(origin, dtype=float)
+        raise UnfoldError(
+            f"surface {name!r}: neither its best-fit plane nor an unfolding of its triangles is one-to-one "
+            f"({flipped} of {len(oriented)} triangles flipped and {bad.size} overlapping in the unfolded map, "
+            f"first near {[float(f'{v:.10g}') for v in where]}); split it into pieces that are not closed "
+            "around on themselves (one [[surface]] each), or give its vertices as a cloud with as_points = true"
+        )
+
+    @classmethod
+    def _checked(cls, vertices, uv, faces, name: str):
+        """The projection for map ``uv`` and what makes it fail to be one-to-one: (projection, flipped, folds)."""
         uv = np.where(np.isfinite(uv), uv, 0.0)
         plane = SurfaceProjection.from_mesh(_IDENTITY, np.column_stack([uv, np.zeros(len(uv))]), faces, name=name,
                                             check=False)
         a, b, c = (uv[faces[:, i]] for i in range(3))
         flipped = np.count_nonzero((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
                                    <= 0)
-        bad = plane.folds()
-        if flipped or bad.size:
-            first = bad[0] if bad.size else 0
-            where = vertices[faces[first]].mean(axis=0)
-            raise UnfoldError(
-                f"surface {name!r}: neither its best-fit plane nor an unfolding of its triangles is one-to-one "
-                f"({flipped} of {len(faces)} triangles flipped and {bad.size} overlapping in the unfolded map, "
-                f"first near {[float(f'{v:.6g}') for v in where]}); split it into pieces that are not closed "
-                "around on themselves (one [[surface]] each), or give its vertices as a cloud with as_points = true"
-            )
-        return cls(vertices, uv, faces, plane, name, cKDTree(vertices[faces].mean(axis=1)))
+        return cls(vertices, uv, faces, plane, name, cKDTree(vertices[faces].mean(axis=1))), flipped, plane.folds()
 
     def to_uv(self, points) -> np.ndarray:
         """(k, 3) points -> (k, 2) map coordinates of their closest points on the input triangles."""

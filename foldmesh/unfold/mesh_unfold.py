@@ -27,7 +27,8 @@ from scipy.sparse.linalg import splu
 from foldmesh.errors import SurfaceError, UnfoldError
 from foldmesh.unfold.isomap import choose_landmarks, landmark_mds
 
-__all__ = ["mesh_unfolding", "orient_faces", "MESH_LANDMARKS", "MESH_ARAP_ITERATIONS"]
+__all__ = ["mesh_unfolding", "one_to_one_unfolding", "is_embedding", "orient_faces", "MESH_LANDMARKS",
+           "MESH_ARAP_ITERATIONS", "INJECTIVE_ITERATIONS"]
 
 #: Landmarks of the MDS step (fewer for small meshes).
 MESH_LANDMARKS = 60
@@ -35,6 +36,12 @@ MESH_LANDMARKS = 60
 MESH_ARAP_ITERATIONS = 12
 #: Smallest cotangent weight, relative to the mean (keeps the Laplacian positive definite).
 MIN_WEIGHT = 1e-3
+#: As-rigid-as-possible steps of :func:`one_to_one_unfolding` (each kept only as far as the map stays one-to-one).
+INJECTIVE_ITERATIONS = 60
+#: Halvings of a step before :func:`one_to_one_unfolding` gives up improving the map.
+LINE_SEARCH_HALVINGS = 10
+#: Smallest triangle area in a one-to-one map, relative to the map's extent squared (a conditioning bound).
+MIN_MAP_AREA = 1e-12
 
 
 def _half_edges(faces: np.ndarray):
@@ -158,26 +165,182 @@ def mesh_unfolding(vertices, faces, *, landmarks: int = MESH_LANDMARKS, iteratio
     if np.sum(signed) < 0:
         uv[:, 1] *= -1.0  # MDS mirrors at random; the triangles must stay counter-clockwise
     # 2. As-rigid-as-possible refinement with cotangent weights.
-    # Half-edge h = (i, j) of triangle t, opposite corner o: weight cot(angle at o).
-    hi, hj, ho = (0, 1, 2), (1, 2, 0), (2, 0, 1)
-    flat_i, flat_j, flat_o = flat[:, hi], flat[:, hj], flat[:, ho]  # (m, 3, 2)
-    u_, v_ = flat_i - flat_o, flat_j - flat_o
-    cross = u_[..., 0] * v_[..., 1] - u_[..., 1] * v_[..., 0]
-    weight = np.einsum("mhd,mhd->mh", u_, v_) / np.abs(cross)
-    weight = np.maximum(weight, MIN_WEIGHT * float(np.mean(np.abs(weight))))
-    src, dst = lf[:, hi], lf[:, hj]  # (m, 3)
-    x = flat_i - flat_j  # (m, 3, 2) flat edge vectors
-    w = weight.ravel()
-    s, d = src.ravel(), dst.ravel()
-    lap = coo_matrix((np.concatenate([w, w, -w, -w]), (np.concatenate([s, d, s, d]), np.concatenate([s, d, d, s]))),
-                     shape=(k, k)).tocsc()
-    # The free translation: pin the first vertex.
-    keep = np.arange(1, k)
-    free = lap[keep]
-    solve = splu(free[:, keep].tocsc())
-    pinned = free[:, [0]].toarray()
+    arap = _Arap(flat, lf, k)
     for _ in range(iterations):
-        mapped = uv[src] - uv[dst]  # (m, 3, 2)
+        uv = arap.step(uv)
+    out = np.full((n, 2), np.nan)
+    out[used] = uv
+    return out, faces
+
+
+def one_to_one_unfolding(vertices, faces, *, iterations: int = INJECTIVE_ITERATIONS,
+                         name: str = "surface") -> tuple[np.ndarray, np.ndarray]:
+    """A 2D map of a triangulated disc that is one-to-one by construction, as rigid as that allows.
+
+    For surfaces whose as-rigid-as-possible map (:func:`mesh_unfolding`)
+    overlaps itself -- a listric fault whose tip curls over, a boundary flap
+    whose angles add up to more than a full turn: no isometric map of those
+    is one-to-one.  The map starts as a Tutte embedding (Floater's
+    mean-value weights, positive for every triangle, with the boundary loop
+    on a convex polygon: the convex hull of the as-rigid-as-possible map's
+    boundary, by arc length), which is one-to-one (Floater 2003); then
+    as-rigid-as-possible steps (free boundary) move it towards the isometric
+    map, each step taken only as far (halving it up to
+    :data:`LINE_SEARCH_HALVINGS` times) as the map stays an embedding
+    (:func:`is_embedding`).
+
+    Parameters
+    ----------
+    vertices : (n, 3) float
+    faces : (m, 3) int
+        One connected, orientable, manifold piece with one boundary loop.
+    iterations : int
+    name : str
+
+    Returns
+    -------
+    uv : (n, 2) float
+        NaN for vertices used by no triangle.
+    faces : (m, 3) int
+        Consistently oriented; counter-clockwise in ``uv``.
+
+    Raises
+    ------
+    UnfoldError
+        The surface has holes (several boundary loops) or none, or degenerate triangles.
+    """
+    from foldmesh.boundary import mesh_loops
+
+    vertices = np.asarray(vertices, dtype=float)
+    start, faces = mesh_unfolding(vertices, faces, name=name)
+    loops = mesh_loops(vertices, faces, name=name)
+    if len(loops) != 1:
+        raise UnfoldError(f"surface {name!r}: its as-rigid-as-possible map folds over, and a one-to-one map by "
+                          f"construction needs a disc (one boundary loop; it has {len(loops)}); split it into pieces "
+                          "without holes (one [[surface]] each)")
+    used = np.unique(faces)
+    local = np.full(len(vertices), -1, dtype=np.int64)
+    local[used] = np.arange(len(used))
+    lf, loop = local[faces], local[loops[0]]
+    flat = _flat_triangles(vertices, faces)
+    uv = _tutte(vertices[used], lf, loop, _convex_boundary(start[used], loop))
+    arap = _Arap(flat, lf, len(used))
+    for _ in range(iterations):
+        target, step = arap.step(uv), 1.0
+        for _ in range(LINE_SEARCH_HALVINGS):
+            trial = uv + step * (target - uv)
+            if is_embedding(trial, lf, loop):
+                uv = trial
+                break
+            step *= 0.5
+        else:
+            break
+    out = np.full((len(vertices), 2), np.nan)
+    out[used] = uv
+    return out, faces
+
+
+def is_embedding(uv: np.ndarray, faces: np.ndarray, loop: np.ndarray) -> bool:
+    """Whether a map of a disc is one-to-one: every triangle counter-clockwise and the boundary loop simple.
+
+    A locally one-to-one map (no triangle flipped or degenerate) of a disc
+    whose boundary polygon does not cross itself is one-to-one.
+    """
+    from foldmesh.geometry.segments import segment_crossings
+
+    scale = float(np.ptp(uv, axis=0).max()) or 1.0
+    if not np.all(_signed(uv, faces) > MIN_MAP_AREA * scale**2):
+        return False
+    ring = uv[loop]
+    segments = np.stack([ring, np.roll(ring, -1, axis=0)], axis=1)
+    hits = segment_crossings(segments, segments, eps=0.0)
+    i, j = hits[:, 0].astype(np.int64), hits[:, 1].astype(np.int64)
+    apart = np.minimum(np.abs(i - j), len(loop) - np.abs(i - j)) > 1
+    return not np.any(apart)
+
+
+def _convex_boundary(uv: np.ndarray, loop: np.ndarray) -> np.ndarray:
+    """The loop's vertices placed on the convex hull of their map positions, by arc length, counter-clockwise."""
+    from scipy.spatial import ConvexHull
+
+    ring = uv[loop]
+    hull = ring[ConvexHull(ring).vertices]  # counter-clockwise
+    edges = np.linalg.norm(np.roll(hull, -1, axis=0) - hull, axis=1)
+    corner = np.concatenate([[0.0], np.cumsum(edges)])
+    steps = np.linalg.norm(np.roll(ring, -1, axis=0) - ring, axis=1)
+    if 0.5 * np.sum(ring[:, 0] * np.roll(ring[:, 1], -1) - np.roll(ring[:, 0], -1) * ring[:, 1]) < 0:
+        raise UnfoldError("the boundary loop runs clockwise in the map")  # pragma: no cover - mesh_loops orients it
+    first = int(np.argmin(np.linalg.norm(ring - hull[0], axis=1)))
+    order = np.roll(np.arange(len(ring)), -first)
+    along = np.concatenate([[0.0], np.cumsum(steps[order][:-1])]) / steps.sum() * corner[-1]
+    segment = np.minimum(np.searchsorted(corner, along, side="right") - 1, len(hull) - 1)
+    t = (along - corner[segment]) / edges[segment]
+    placed = np.empty_like(ring)
+    placed[order] = hull[segment] + t[:, None] * (np.roll(hull, -1, axis=0)[segment] - hull[segment])
+    return placed
+
+
+def _tutte(vertices: np.ndarray, faces: np.ndarray, loop: np.ndarray, boundary_uv: np.ndarray) -> np.ndarray:
+    """Tutte embedding with mean-value weights (Floater 2003): interior vertices solved, ``loop`` fixed."""
+    k = len(vertices)
+    rows, cols, weights = [], [], []
+    for c in range(3):
+        i, j, l = faces[:, c], faces[:, (c + 1) % 3], faces[:, (c + 2) % 3]
+        eij, eil = vertices[j] - vertices[i], vertices[l] - vertices[i]
+        lij, lil = np.linalg.norm(eij, axis=1), np.linalg.norm(eil, axis=1)
+        angle = np.arccos(np.clip(np.einsum("md,md->m", eij, eil) / (lij * lil), -1.0, 1.0))
+        half = np.tan(0.5 * angle)
+        rows += [i, i]
+        cols += [j, l]
+        weights += [half / lij, half / lil]
+    rows, cols, weights = np.concatenate(rows), np.concatenate(cols), np.concatenate(weights)
+    matrix = coo_matrix((weights, (rows, cols)), shape=(k, k)).tocsr()
+    matrix.sum_duplicates()
+    fixed = np.zeros(k, dtype=bool)
+    fixed[loop] = True
+    inner = np.flatnonzero(~fixed)
+    uv = np.zeros((k, 2))
+    uv[loop] = boundary_uv
+    if len(inner):
+        diagonal = np.asarray(matrix.sum(axis=1)).ravel()
+        system = (coo_matrix((diagonal[inner], (np.arange(len(inner)), np.arange(len(inner)))),
+                             shape=(len(inner), len(inner))) - matrix[inner][:, inner]).tocsc()
+        rhs = matrix[inner][:, np.flatnonzero(fixed)] @ uv[fixed]
+        uv[inner] = splu(system).solve(np.asarray(rhs))
+    return uv
+
+
+class _Arap:
+    """The global step of as-rigid-as-possible (Liu et al. 2008) with cotangent weights, factorized once.
+
+    Half-edge h = (i, j) of triangle t, opposite corner o: weight cot(angle at o).  The free translation is
+    removed by pinning the first vertex.
+    """
+
+    def __init__(self, flat: np.ndarray, lf: np.ndarray, k: int):
+        hi, hj, ho = (0, 1, 2), (1, 2, 0), (2, 0, 1)
+        flat_i, flat_j, flat_o = flat[:, hi], flat[:, hj], flat[:, ho]  # (m, 3, 2)
+        u_, v_ = flat_i - flat_o, flat_j - flat_o
+        cross = u_[..., 0] * v_[..., 1] - u_[..., 1] * v_[..., 0]
+        weight = np.einsum("mhd,mhd->mh", u_, v_) / np.abs(cross)
+        self.weight = np.maximum(weight, MIN_WEIGHT * float(np.mean(np.abs(weight))))
+        self.src, self.dst = lf[:, hi], lf[:, hj]  # (m, 3)
+        self.x = flat_i - flat_j  # (m, 3, 2) flat edge vectors
+        w = self.weight.ravel()
+        s, d = self.src.ravel(), self.dst.ravel()
+        lap = coo_matrix((np.concatenate([w, w, -w, -w]), (np.concatenate([s, d, s, d]),
+                                                           np.concatenate([s, d, d, s]))), shape=(k, k)).tocsc()
+        self.keep = np.arange(1, k)
+        free = lap[self.keep]
+        self.solve = splu(free[:, self.keep].tocsc())
+        self.pinned = free[:, [0]].toarray()
+        self.k = k
+
+    def step(self, uv: np.ndarray) -> np.ndarray:
+        """One local (best rotation per triangle) and global (sparse solve) step from the (k, 2) map ``uv``."""
+        weight, x, k = self.weight, self.x, self.k
+        s, d = self.src.ravel(), self.dst.ravel()
+        mapped = uv[self.src] - uv[self.dst]  # (m, 3, 2)
         cov = np.einsum("mh,mhr,mhc->mrc", weight, mapped, x)
         left, _, right = np.linalg.svd(cov)
         det = np.linalg.det(left @ right)
@@ -188,10 +351,9 @@ def mesh_unfolding(vertices, faces, *, landmarks: int = MESH_LANDMARKS, iteratio
         for c in range(2):
             rhs[:, c] = (np.bincount(s, target[..., c].ravel(), minlength=k)
                          - np.bincount(d, target[..., c].ravel(), minlength=k))
-        uv[keep] = solve.solve(rhs[keep] - pinned * uv[0])
-    out = np.full((n, 2), np.nan)
-    out[used] = uv
-    return out, faces
+        out = uv.copy()
+        out[self.keep] = self.solve.solve(rhs[self.keep] - self.pinned * uv[0])
+        return out
 
 
 def _signed(uv: np.ndarray, faces: np.ndarray) -> np.ndarray:

@@ -1,0 +1,290 @@
+"""One consistent constraint set per finite surface: its lines merged with its own boundary loops.
+
+A finite surface (a fault that ends inside the domain, a triangulated source)
+is bounded by its loops; the intersection lines of other surfaces with it,
+and the walls' lines where it pokes out of the box, end on those loops.  Real
+tip lines are wavy: once both are resampled at the refine length, a line that
+runs close to the loop crosses it, or touches it, between their nodes, and
+Triangle cannot keep two constraints that cross without a shared vertex.
+:func:`merge_loop_crossings` makes them consistent before any surface is
+triangulated:
+
+- where a line's chord crosses or touches (within :data:`~foldmesh.tol.LOOP_SNAP`
+  of the surface's refine length) a chord of the loop, the point *on the
+  line* becomes a node of both (the line lies on two surfaces and keeps its
+  place; the loop is the free edge of one surface and moves by at most the
+  snap distance);
+- the line is cut at those nodes, and the pieces that run outside the loop
+  (where the surface does not exist) are dropped.
+
+The lines are shared by both surfaces they lie on, so the partner surface
+(another fault, a wall) receives exactly the same nodes.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from foldmesh.boundary import points_in_loop
+from foldmesh.geometry.pieces import interior_edges
+from foldmesh.geometry.segments import polyline_segments, segment_crossings
+from foldmesh.plc.network import Line, insert_nodes, nearest_line
+from foldmesh.surface import MeshSheet
+from foldmesh.tol import LOOP_SNAP
+
+#: Passes over all sheets: a node added on one sheet can make chords cross on its partner sheet.
+MERGE_ROUNDS = 3
+
+__all__ = ["merge_loop_crossings"]
+
+
+def merge_loop_crossings(lines: list[Line], loops: list[Line], sheets, *, tol: float,
+                         rounds: int = MERGE_ROUNDS) -> tuple[list[Line], list[Line], dict]:
+    """Every finite sheet's constraint lines with their crossings as shared nodes, lines cut at its loops.
+
+    On each finite sheet, every pair of its lines (intersection lines, wall lines
+    and, for a finite sheet, its own loops) whose chords cross or touch
+    (within :data:`~foldmesh.tol.LOOP_SNAP` of the sheet's refine length) away
+    from a node they share gets a shared node there: the point on the line
+    for a line and a loop; the mean of the two chord points for two lines
+    (a triple point the intersection stage missed between the resampled
+    lines; the third surfaces' line gets it too when it passes there).
+    Lines that crossed a loop are then cut at it and their pieces outside
+    the sheet dropped.  Nodes added on one sheet may make chords cross on the
+    partner sheet, so this runs until nothing changes (at most ``rounds``).
+
+    Parameters
+    ----------
+    lines : list of Line
+        Intersection lines (each between two different sheets), resampled.
+    loops : list of Line
+        Boundary loops of finite sheets (``pair == (k, k)``), resampled.
+    sheets : list
+        For each sheet's parameter map (``to_uv``), refine length and finiteness.
+    tol : float
+        Absolute distance under which two nodes are one (the network's snap distance).
+
+    Returns
+    -------
+    lines, loops : list of Line
+        Lines split where they left a loop (the outside pieces dropped) and
+        loops with the new nodes, all marked fixed.
+    cuts : dict
+        Sheet index -> number of line pieces dropped outside its loops.
+    """
+    cuts: dict[int, int] = {}
+    walls = frozenset(k for k, sheet in enumerate(sheets) if sheet.role == "boundary")
+    for _ in range(rounds):
+        changed = False
+        for k, sheet in enumerate(sheets):
+            every = lines + loops
+            members = [q for q, line in enumerate(every) if k in line.pair]
+            if not sheet.finite or len(members) < 2:
+                continue
+            welded = _weld_nodes(every, members, LOOP_SNAP * sheet.length, tol, walls)
+            inserts = _sheet_crossings(every, members, sheet, tol)
+            if welded:
+                lines, loops = every[: len(lines)], every[len(lines):]
+            if not inserts and not welded:
+                continue
+            changed = True
+            every = [insert_nodes(line, inserts[q], tol) if q in inserts else line for q, line in enumerate(every)]
+            lines, loops = every[: len(lines)], every[len(lines):]
+            mine = [loop for loop in loops if loop.pair == (k, k)]
+            if mine:
+                touched = {q for q in inserts if q < len(lines) and k in lines[q].pair}
+                lines, cut = _cut_outside(lines, touched, mine, sheet, tol)
+                cuts[k] = cuts.get(k, 0) + cut
+        if not changed:
+            break
+    return lines, loops, cuts
+
+
+def _weld_nodes(every: list[Line], members: list[int], eps: float, tol: float, walls=frozenset()) -> bool:
+    """Give nodes of different lines on one sheet that lie within ``eps`` of each other one place, in place.
+
+    Each cluster of such nodes moves to its first node on a wall line (a
+    line on one of the sheets ``walls``: it stays on the plane of the wall),
+    else on an intersection line, else on a loop, and becomes fixed; nodes of
+    one line that end up at one place are merged.  Returns whether anything
+    moved.
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+    from scipy.spatial import cKDTree
+
+    points = np.vstack([every[q].points for q in members])
+    owner = np.repeat(np.arange(len(members)), [len(every[q].points) for q in members])
+    pairs = cKDTree(points).query_pairs(eps, output_type="ndarray")
+    if len(pairs) == 0:
+        return False
+    gap = np.linalg.norm(points[pairs[:, 0]] - points[pairs[:, 1]], axis=1)
+    pairs = pairs[(gap > 0) & (owner[pairs[:, 0]] != owner[pairs[:, 1]])]
+    if len(pairs) == 0:
+        return False
+    n = len(points)
+    _, label = connected_components(coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n)),
+                                    directed=False)
+    kind = np.array([2 if every[q].pair[0] == every[q].pair[1] else 0 if set(every[q].pair) & walls else 1
+                     for q in members])[owner]
+    moved = np.unique(pairs.ravel())
+    rank = kind * n + np.arange(n)
+    best = np.full(n, 3 * n)
+    np.minimum.at(best, label[moved], rank[moved])
+    target = points[best[label[moved]] % n]
+    points[moved] = target
+    starts = np.concatenate([[0], np.cumsum([len(every[q].points) for q in members])])
+    for x, q in enumerate(members):
+        mine = moved[(moved >= starts[x]) & (moved < starts[x + 1])] - starts[x]
+        if len(mine):
+            line = every[q]
+            every[q] = _dedupe(Line(line.pair, points[starts[x]:starts[x + 1]].copy(), line.closed,
+                                    np.union1d(line.fixed, mine).astype(np.int64)), tol)
+    return True
+
+
+def _dedupe(line: Line, tol: float) -> Line:
+    """The line without consecutive nodes closer than ``tol`` (fixed nodes are kept)."""
+    keep = np.ones(len(line.points), dtype=bool)
+    keep[1:] = np.linalg.norm(np.diff(line.points, axis=0), axis=1) > tol
+    if line.closed and len(line.points) > 1 and np.linalg.norm(line.points[-1] - line.points[0]) <= tol:
+        keep[-1] = False
+    if keep.all():
+        return line
+    is_fixed = np.zeros(len(line.points), dtype=bool)
+    is_fixed[line.fixed] = True
+    group = np.cumsum(keep) - 1
+    fixed = np.unique(group[is_fixed])
+    points = line.points[keep]
+    if not line.closed:
+        fixed = np.union1d(fixed, [0, len(points) - 1])
+    return Line(line.pair, points, line.closed, fixed.astype(np.int64))
+
+
+def _sheet_crossings(every: list[Line], members: list[int], sheet, tol: float) -> dict[int, list]:
+    """Line index -> ``[(segment, parameter, point), ...]`` to insert for the crossings of ``members`` on ``sheet``."""
+    eps = LOOP_SNAP * sheet.length
+    segs = {q: polyline_segments(every[q].points, every[q].closed) for q in members}
+    uv = {q: sheet.to_uv(segs[q].reshape(-1, 3)).reshape(-1, 2, 2) for q in members}
+    inserts: dict[int, list] = {}
+    if isinstance(sheet, MeshSheet):
+        _input_edge_crossings(every, members, sheet, segs, uv, eps, inserts)
+    for x, qx in enumerate(members):
+        for qy in members[x + 1:]:
+            loop_x, loop_y = every[qx].pair[0] == every[qx].pair[1], every[qy].pair[0] == every[qy].pair[1]
+            if loop_x and loop_y:
+                continue  # two loops of one sheet (outer and hole) do not meet
+            for i, j, s, t in segment_crossings(uv[qx], uv[qy], eps=eps):
+                i, j = int(i), int(j)
+                if _shared_node(s, t, segs[qx][i], segs[qy][j], tol):
+                    continue
+                px = segs[qx][i, 0] + s * (segs[qx][i, 1] - segs[qx][i, 0])
+                py = segs[qy][j, 0] + t * (segs[qy][j, 1] - segs[qy][j, 0])
+                p = py if loop_x else px if loop_y else 0.5 * (px + py)
+                inserts.setdefault(qx, []).append((i, s, p))
+                inserts.setdefault(qy, []).append((j, t, p))
+                if not (loop_x or loop_y):
+                    _third_line(every, qx, qy, p, tol, inserts)
+    return inserts
+
+
+def _input_edge_crossings(every, members, sheet, segs, uv, eps: float, inserts: dict) -> None:
+    """Crossings of lines with a triangulated sheet's interior input edges away from the lines' nodes.
+
+    The conform stage keeps the input edges as constraints; a line chord
+    that crosses one between the line's nodes (a node merged onto a loop, a
+    chord between a triple point and its neighbour) gets a node there.
+    """
+    edges = interior_edges(sheet.faces)
+    edge_uv = sheet.to_uv(np.asarray(sheet.vertices, dtype=float)[edges].reshape(-1, 3)).reshape(-1, 2, 2)
+    for q in members:
+        if every[q].pair[0] == every[q].pair[1]:
+            continue  # the loops are the input boundary
+        lengths = np.linalg.norm(uv[q][:, 1] - uv[q][:, 0], axis=1)
+        for i, _, s, _ in segment_crossings(uv[q], edge_uv, eps=eps):
+            i = int(i)
+            if min(s, 1.0 - s) * lengths[i] > eps:
+                inserts.setdefault(q, []).append((i, s, segs[q][i, 0] + s * (segs[q][i, 1] - segs[q][i, 0])))
+
+
+def _third_line(every: list[Line], qx: int, qy: int, p: np.ndarray, tol: float, inserts: dict) -> None:
+    """Give the line between the two partner surfaces of lines ``qx`` and ``qy`` the triple point ``p`` too."""
+    shared = set(every[qx].pair) & set(every[qy].pair)
+    others = sorted((set(every[qx].pair) | set(every[qy].pair)) - shared)
+    if len(others) != 2:
+        return
+    found = nearest_line(tuple(others), p, every, tol)
+    if found is not None:
+        q, segment, t = found
+        inserts.setdefault(q, []).append((segment, t, p))
+
+
+def _segments_uv(line: Line, sheet) -> np.ndarray:
+    """The line's segments in the sheet's parameter plane, (s, 2, 2)."""
+    segs = polyline_segments(line.points, line.closed)
+    return sheet.to_uv(segs.reshape(-1, 3)).reshape(-1, 2, 2)
+
+
+def _shared_node(s: float, t: float, segment: np.ndarray, ring_segment: np.ndarray, tol: float) -> bool:
+    """Whether a crossing at parameters ``s``, ``t`` of two segments needs no new node.
+
+    It is at a node both already share, or at an end of both: two nodes close
+    to each other, which Triangle keeps as they are (and :func:`_weld_nodes`
+    merges when they are closer than the snap distance).
+    """
+    at_end = [min(u, 1.0 - u) * float(np.linalg.norm(seg[1] - seg[0])) <= tol
+              for u, seg in ((s, segment), (t, ring_segment))]
+    return all(at_end)
+
+
+def _cut_outside(lines: list[Line], touched: set, loops: list[Line], sheet, tol: float):
+    """Split the ``touched`` lines at their nodes on ``loops`` and drop the pieces outside the sheet's region.
+
+    A node is on a loop when it is one of the loop's nodes (within ``tol``);
+    a piece is outside when the midpoint of its middle segment lies outside
+    the outer loop or inside a hole, in the sheet's parameter plane.
+    """
+    ring_nodes = np.vstack([loop.points for loop in loops])
+    outer, holes = sheet.to_uv(loops[0].points), [sheet.to_uv(loop.points) for loop in loops[1:]]
+    out, cuts = [], 0
+    for q, line in enumerate(lines):
+        if q not in touched:
+            out.append(line)
+            continue
+        gap = np.linalg.norm(line.points[:, None, :] - ring_nodes[None], axis=2).min(axis=1)
+        on = np.flatnonzero(gap <= tol)
+        for piece in _split_at(line, on):
+            middle = 0.5 * (piece.points[len(piece.points) // 2 - 1] + piece.points[len(piece.points) // 2]) \
+                if len(piece.points) > 1 else piece.points[0]
+            uv = sheet.to_uv(middle[None])
+            inside = points_in_loop(uv, outer)[0] and not any(points_in_loop(uv, h)[0] for h in holes)
+            if inside:
+                out.append(piece)
+            else:
+                cuts += 1
+    return out, cuts
+
+
+def _split_at(line: Line, nodes: np.ndarray) -> list[Line]:
+    """The line split at node indices ``nodes`` into open pieces (a closed line opens at its first cut)."""
+    nodes = np.unique(nodes)
+    points, n = line.points, len(line.points)
+    fixed = set(int(f) for f in line.fixed) | set(int(v) for v in nodes)
+    if line.closed:
+        if len(nodes) == 0:
+            return [line]
+        start = int(nodes[0])
+        order = np.concatenate([np.arange(start, n), np.arange(0, start + 1)])
+        cut_at = [i for i, v in enumerate(order) if v in set(nodes.tolist())]
+    else:
+        order = np.arange(n)
+        cut_at = sorted(set([0, n - 1] + [int(v) for v in nodes]))
+    pieces = []
+    for a, b in zip(cut_at[:-1], cut_at[1:]):
+        if b <= a:
+            continue
+        idx = order[a:b + 1]
+        piece_fixed = np.array([i for i, v in enumerate(idx) if int(v) in fixed or i in (0, len(idx) - 1)],
+                               dtype=np.int64)
+        pieces.append(Line(line.pair, points[idx].copy(), False, piece_fixed))
+    return pieces
