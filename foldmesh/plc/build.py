@@ -92,8 +92,7 @@ def build_network(sheets, sides: dict, box: Box, *, wells=(), well_lengths=(), o
     lines = resample_lines(_keep_input_crossings(lines, sheets),
                            [min(sheets[a].length, sheets[b].length) for a, b in (l.pair for l in lines)])
     loops = resample_lines(loops, [sheets[line.pair[0]].length for line in loops])
-    lines, loops, cuts = merge_loop_crossings(lines, loops, sheets, tol=tol.snap_distance)
-    tips = {k: count + cuts.get(k, 0) for k, count in tips.items()}
+    lines, loops, _ = merge_loop_crossings(lines, loops, sheets, tol=tol.snap_distance)
     every = lines + loops
     chains = well_chains(wells, well_lengths, meshes, box,
                          accept=lambda k, points: kept_side(points, sides.get(k, []), sheets),

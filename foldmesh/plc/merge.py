@@ -27,7 +27,7 @@ import numpy as np
 
 from foldmesh.boundary import points_in_loop
 from foldmesh.geometry.pieces import interior_edges
-from foldmesh.geometry.segments import polyline_segments, segment_crossings
+from foldmesh.geometry.segments import points_on_segments, polyline_segments, segment_crossings
 from foldmesh.plc.network import Line, insert_nodes, nearest_line
 from foldmesh.surface import MeshSheet
 from foldmesh.tol import LOOP_SNAP
@@ -70,7 +70,7 @@ def merge_loop_crossings(lines: list[Line], loops: list[Line], sheets, *, tol: f
         Lines split where they left a loop (the outside pieces dropped) and
         loops with the new nodes, all marked fixed.
     cuts : dict
-        Sheet index -> number of line pieces dropped outside its loops.
+        Sheet index -> number of line segments dropped outside its loops.
     """
     cuts: dict[int, int] = {}
     walls = frozenset(k for k, sheet in enumerate(sheets) if sheet.role == "boundary")
@@ -81,6 +81,8 @@ def merge_loop_crossings(lines: list[Line], loops: list[Line], sheets, *, tol: f
             members = [q for q, line in enumerate(every) if k in line.pair]
             if not sheet.finite or len(members) < 2:
                 continue
+            for q in members:
+                every[q] = _dedupe(every[q], LOOP_SNAP * sheet.length)
             welded = _weld_nodes(every, members, LOOP_SNAP * sheet.length, tol, walls)
             inserts = _sheet_crossings(every, members, sheet, tol)
             if welded:
@@ -88,20 +90,28 @@ def merge_loop_crossings(lines: list[Line], loops: list[Line], sheets, *, tol: f
             if not inserts and not welded:
                 continue
             changed = True
-            every = [insert_nodes(line, inserts[q], tol) if q in inserts else line for q, line in enumerate(every)]
+            # A loop (a free edge) moves onto the lines by up to the snap distance; the lines keep their places.
+            every = [insert_nodes(line, inserts[q], _snap(line, LOOP_SNAP * sheet.length, tol)) if q in inserts
+                     else line for q, line in enumerate(every)]
             lines, loops = every[: len(lines)], every[len(lines):]
-            mine = [loop for loop in loops if loop.pair == (k, k)]
-            if mine:
-                touched = {q for q in inserts if q < len(lines) and k in lines[q].pair}
-                lines, cut = _cut_outside(lines, touched, mine, sheet, tol)
-                cuts[k] = cuts.get(k, 0) + cut
         if not changed:
             break
+    for k, sheet in enumerate(sheets):
+        mine = [loop for loop in loops if loop.pair == (k, k)]
+        if sheet.finite and mine:
+            lines, cut = _cut_outside(lines, k, mine, sheet, LOOP_SNAP * sheet.length)
+            if cut:
+                cuts[k] = cut
     return lines, loops, cuts
 
 
+def _snap(line: Line, eps: float, tol: float) -> float:
+    """Distance within which an inserted node replaces a node of ``line``: ``eps`` for a loop, ``tol`` for a line."""
+    return eps if line.pair[0] == line.pair[1] else tol
+
+
 def _weld_nodes(every: list[Line], members: list[int], eps: float, tol: float, walls=frozenset()) -> bool:
-    """Give nodes of different lines on one sheet that lie within ``eps`` of each other one place, in place.
+    """Give nodes of lines of different surface pairs on one sheet within ``eps`` of each other one place, in place.
 
     Each cluster of such nodes moves to its first node on a wall line (a
     line on one of the sheets ``walls``: it stays on the plane of the wall),
@@ -119,7 +129,9 @@ def _weld_nodes(every: list[Line], members: list[int], eps: float, tol: float, w
     if len(pairs) == 0:
         return False
     gap = np.linalg.norm(points[pairs[:, 0]] - points[pairs[:, 1]], axis=1)
-    pairs = pairs[(gap > 0) & (owner[pairs[:, 0]] != owner[pairs[:, 1]])]
+    # Two lines of one pair of surfaces are exact intersection curves: where they come close, they do.
+    pair_of = np.array([min(every[q].pair) * 1_000_003 + max(every[q].pair) for q in members])[owner]
+    pairs = pairs[(gap > 0) & (pair_of[pairs[:, 0]] != pair_of[pairs[:, 1]])]
     if len(pairs) == 0:
         return False
     n = len(points)
@@ -144,10 +156,13 @@ def _weld_nodes(every: list[Line], members: list[int], eps: float, tol: float, w
 
 
 def _dedupe(line: Line, tol: float) -> Line:
-    """The line without consecutive nodes closer than ``tol`` (fixed nodes are kept)."""
+    """The line with consecutive nodes closer than ``tol`` merged (each group at its first node; the end of an
+    open line stays where it is)."""
+    if len(line.points) < 3:
+        return line
     keep = np.ones(len(line.points), dtype=bool)
     keep[1:] = np.linalg.norm(np.diff(line.points, axis=0), axis=1) > tol
-    if line.closed and len(line.points) > 1 and np.linalg.norm(line.points[-1] - line.points[0]) <= tol:
+    if line.closed and np.linalg.norm(line.points[-1] - line.points[0]) <= tol:
         keep[-1] = False
     if keep.all():
         return line
@@ -156,6 +171,8 @@ def _dedupe(line: Line, tol: float) -> Line:
     group = np.cumsum(keep) - 1
     fixed = np.unique(group[is_fixed])
     points = line.points[keep]
+    if not line.closed:
+        points[-1] = line.points[-1]
     if not line.closed:
         fixed = np.union1d(fixed, [0, len(points) - 1])
     return Line(line.pair, points, line.closed, fixed.astype(np.int64))
@@ -168,7 +185,7 @@ def _sheet_crossings(every: list[Line], members: list[int], sheet, tol: float) -
     uv = {q: sheet.to_uv(segs[q].reshape(-1, 3)).reshape(-1, 2, 2) for q in members}
     inserts: dict[int, list] = {}
     if isinstance(sheet, MeshSheet):
-        _input_edge_crossings(every, members, sheet, segs, uv, eps, inserts)
+        _input_edge_crossings(every, members, sheet, segs, uv, eps, tol, inserts)
     for x, qx in enumerate(members):
         for qy in members[x + 1:]:
             loop_x, loop_y = every[qx].pair[0] == every[qx].pair[1], every[qy].pair[0] == every[qy].pair[1]
@@ -185,10 +202,33 @@ def _sheet_crossings(every: list[Line], members: list[int], sheet, tol: float) -
                 inserts.setdefault(qy, []).append((j, t, p))
                 if not (loop_x or loop_y):
                     _third_line(every, qx, qy, p, tol, inserts)
+            if loop_x != loop_y:
+                line, loop = (qy, qx) if loop_x else (qx, qy)
+                _along_loop(every, line, loop, segs, uv, eps, inserts)
     return inserts
 
 
-def _input_edge_crossings(every, members, sheet, segs, uv, eps: float, inserts: dict) -> None:
+def _along_loop(every: list[Line], line: int, loop: int, segs: dict, uv: dict, eps: float, inserts: dict) -> None:
+    """Where a line runs along its sheet's loop (a fault's tip edge laid on the surface that ends it), share nodes.
+
+    A line node within ``eps`` of a loop chord becomes a loop node; a loop
+    node within ``eps`` of a line chord moves onto the line (the foot point
+    becomes a node of both).  The coincident stretch is then made of the same
+    segments on both.
+    """
+    line_nodes = np.vstack([uv[line][:, 0], uv[line][-1:, 1]])
+    for j, p, t in points_on_segments(uv[loop], line_nodes, eps=eps):
+        point = every[line].points[int(p)]
+        inserts.setdefault(loop, []).append((int(j), float(t), point))
+    loop_nodes = uv[loop][:, 0]
+    for i, _, t in points_on_segments(uv[line], loop_nodes, eps=eps):
+        i = int(i)
+        foot = segs[line][i, 0] + t * (segs[line][i, 1] - segs[line][i, 0])
+        inserts.setdefault(line, []).append((i, float(t), foot))
+        inserts.setdefault(loop, []).append((int(_) % len(loop_nodes), 0.0, foot))
+
+
+def _input_edge_crossings(every, members, sheet, segs, uv, eps: float, tol: float, inserts: dict) -> None:
     """Crossings of lines with a triangulated sheet's interior input edges away from the lines' nodes.
 
     The conform stage keeps the input edges as constraints; a line chord
@@ -203,6 +243,7 @@ def _input_edge_crossings(every, members, sheet, segs, uv, eps: float, inserts: 
         lengths = np.linalg.norm(uv[q][:, 1] - uv[q][:, 0], axis=1)
         for i, _, s, _ in segment_crossings(uv[q], edge_uv, eps=eps):
             i = int(i)
+            # The line's own nodes lie on the input edges; an edge passing within eps of a node is split there.
             if min(s, 1.0 - s) * lengths[i] > eps:
                 inserts.setdefault(q, []).append((i, s, segs[q][i, 0] + s * (segs[q][i, 1] - segs[q][i, 0])))
 
@@ -219,12 +260,6 @@ def _third_line(every: list[Line], qx: int, qy: int, p: np.ndarray, tol: float, 
         inserts.setdefault(q, []).append((segment, t, p))
 
 
-def _segments_uv(line: Line, sheet) -> np.ndarray:
-    """The line's segments in the sheet's parameter plane, (s, 2, 2)."""
-    segs = polyline_segments(line.points, line.closed)
-    return sheet.to_uv(segs.reshape(-1, 3)).reshape(-1, 2, 2)
-
-
 def _shared_node(s: float, t: float, segment: np.ndarray, ring_segment: np.ndarray, tol: float) -> bool:
     """Whether a crossing at parameters ``s``, ``t`` of two segments needs no new node.
 
@@ -237,54 +272,67 @@ def _shared_node(s: float, t: float, segment: np.ndarray, ring_segment: np.ndarr
     return all(at_end)
 
 
-def _cut_outside(lines: list[Line], touched: set, loops: list[Line], sheet, tol: float):
-    """Split the ``touched`` lines at their nodes on ``loops`` and drop the pieces outside the sheet's region.
+def _cut_outside(lines: list[Line], k: int, loops: list[Line], sheet, eps: float) -> tuple[list[Line], int]:
+    """The lines, those on finite sheet ``k`` without their segments outside its loops (in its parameter plane).
 
-    A node is on a loop when it is one of the loop's nodes (within ``tol``);
-    a piece is outside when the midpoint of its middle segment lies outside
-    the outer loop or inside a hole, in the sheet's parameter plane.
+    A segment is outside when its midpoint lies outside the outer loop or
+    inside a hole, farther than ``eps`` from every loop (a segment along the
+    loop, a wall line where the surface's edge lies on the wall, is kept).
+    Returns the lines in their order, each of ``k``'s split into the runs of
+    its kept segments, and how many segments were dropped.
     """
-    ring_nodes = np.vstack([loop.points for loop in loops])
-    outer, holes = sheet.to_uv(loops[0].points), [sheet.to_uv(loop.points) for loop in loops[1:]]
-    out, cuts = [], 0
-    for q, line in enumerate(lines):
-        if q not in touched:
+    outer = sheet.to_uv(loops[0].points)
+    holes = [sheet.to_uv(loop.points) for loop in loops[1:]]
+    ring = np.vstack([polyline_segments(sheet.to_uv(loop.points), True) for loop in loops])
+    out, dropped = [], 0
+    for line in lines:
+        if k not in line.pair:
             out.append(line)
             continue
-        gap = np.linalg.norm(line.points[:, None, :] - ring_nodes[None], axis=2).min(axis=1)
-        on = np.flatnonzero(gap <= tol)
-        for piece in _split_at(line, on):
-            middle = 0.5 * (piece.points[len(piece.points) // 2 - 1] + piece.points[len(piece.points) // 2]) \
-                if len(piece.points) > 1 else piece.points[0]
-            uv = sheet.to_uv(middle[None])
-            inside = points_in_loop(uv, outer)[0] and not any(points_in_loop(uv, h)[0] for h in holes)
-            if inside:
-                out.append(piece)
-            else:
-                cuts += 1
-    return out, cuts
+        segs = polyline_segments(line.points, line.closed)
+        middle = sheet.to_uv(0.5 * (segs[:, 0] + segs[:, 1]))
+        inside = points_in_loop(middle, outer)
+        for hole in holes:
+            inside &= ~points_in_loop(middle, hole)
+        if not inside.all():
+            inside |= _distance_to_segments(middle, ring) <= eps
+        if inside.all():
+            out.append(line)
+            continue
+        dropped += int((~inside).sum())
+        out.extend(_runs(line, inside))
+    return out, dropped
 
 
-def _split_at(line: Line, nodes: np.ndarray) -> list[Line]:
-    """The line split at node indices ``nodes`` into open pieces (a closed line opens at its first cut)."""
-    nodes = np.unique(nodes)
-    points, n = line.points, len(line.points)
-    fixed = set(int(f) for f in line.fixed) | set(int(v) for v in nodes)
-    if line.closed:
-        if len(nodes) == 0:
-            return [line]
-        start = int(nodes[0])
-        order = np.concatenate([np.arange(start, n), np.arange(0, start + 1)])
-        cut_at = [i for i, v in enumerate(order) if v in set(nodes.tolist())]
+def _distance_to_segments(points: np.ndarray, segments: np.ndarray) -> np.ndarray:
+    """Distance from (n, 2) points to the nearest of (m, 2, 2) segments, shape (n,)."""
+    a, d = segments[:, 0], segments[:, 1] - segments[:, 0]
+    t = np.clip(np.einsum("nmk,mk->nm", points[:, None] - a[None], d) / np.maximum(np.einsum("mk,mk->m", d, d),
+                                                                               1e-300), 0.0, 1.0)
+    return np.linalg.norm(a[None] + t[..., None] * d[None] - points[:, None], axis=2).min(axis=1)
+
+
+def _runs(line: Line, keep: np.ndarray) -> list[Line]:
+    """Open lines made of the runs of consecutive kept segments (``keep`` per segment) of ``line``."""
+    n = len(line.points)
+    keep = np.asarray(keep, dtype=bool)
+    if line.closed and keep.any():
+        start = int(np.flatnonzero(~keep)[0]) + 1  # open the ring after a dropped segment
+        order = (np.arange(n + 1) + start) % n
+        keep = np.roll(keep, -start)
     else:
         order = np.arange(n)
-        cut_at = sorted(set([0, n - 1] + [int(v) for v in nodes]))
-    pieces = []
-    for a, b in zip(cut_at[:-1], cut_at[1:]):
-        if b <= a:
+    fixed = set(int(f) for f in line.fixed)
+    pieces, k = [], 0
+    while k < len(keep):
+        if not keep[k]:
+            k += 1
             continue
-        idx = order[a:b + 1]
-        piece_fixed = np.array([i for i, v in enumerate(idx) if int(v) in fixed or i in (0, len(idx) - 1)],
-                               dtype=np.int64)
-        pieces.append(Line(line.pair, points[idx].copy(), False, piece_fixed))
+        j = k
+        while j + 1 < len(keep) and keep[j + 1]:
+            j += 1
+        idx = order[k:j + 2]
+        piece_fixed = [i for i, v in enumerate(idx) if int(v) in fixed or i in (0, len(idx) - 1)]
+        pieces.append(Line(line.pair, line.points[idx].copy(), False, np.array(piece_fixed, dtype=np.int64)))
+        k = j + 1
     return pieces
