@@ -34,6 +34,9 @@ from foldmesh.tol import LOOP_SNAP
 
 #: Passes over all sheets: a node added on one sheet can make chords cross on its partner sheet.
 MERGE_ROUNDS = 3
+#: Nodes of different lines closer than this many snap distances are welded: a crossing found within one snap
+#: distance of two nodes leaves them up to two apart, and an input edge between them crosses both chords.
+WELD_REACH = 1.0
 
 __all__ = ["merge_loop_crossings"]
 
@@ -81,9 +84,10 @@ def merge_loop_crossings(lines: list[Line], loops: list[Line], sheets, *, tol: f
             members = [q for q, line in enumerate(every) if k in line.pair]
             if not sheet.finite or len(members) < 2:
                 continue
-            for q in members:
-                every[q] = _dedupe(every[q], LOOP_SNAP * sheet.length)
-            welded = _weld_nodes(every, members, LOOP_SNAP * sheet.length, tol, walls)
+            for q in members:  # the loops keep every node: input boundary vertices and line ends
+                if every[q].pair[0] != every[q].pair[1]:
+                    every[q] = _dedupe(every[q], LOOP_SNAP * sheet.length)
+            welded = _weld_nodes(every, members, WELD_REACH * LOOP_SNAP * sheet.length, tol, walls)
             inserts = _sheet_crossings(every, members, sheet, tol)
             if welded:
                 lines, loops = every[: len(lines)], every[len(lines):]

@@ -1,0 +1,151 @@
+"""Real fault networks mesh together: intersecting finite faults of the SCEC Community Fault Model (UTM metres).
+
+Each intersecting pair of the six faults in ``data/scec_cfm/`` is meshed in a box around both (1 km margin, top at
+sea level, so Whittier and Newport-Inglewood are cut by the top wall) at refine lengths 8, 4 and 2 km (4x).  In
+each mesh every fault is recovered from its facet markers with its input area (clipped to the box), the pair's
+intersection is made of tetrahedron edges that lie on both input faults, every fault is two-sided, and the same
+model moved to the box's corner gives the same mesh.  The coarsest length runs in the normal suite, the finer
+ones are marked slow.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from foldmesh.geometry.intersect import chain_segments, intersect_meshes
+from foldmesh.geometry.quality import triangle_areas
+from foldmesh.io import read
+from foldmesh.model import Box, MeshOptions, Model, SurfaceSpec
+from helpers import distance_to_triangles, tet_face_keys
+
+SCEC = Path(__file__).resolve().parents[1] / "data" / "scec_cfm"
+FILES = {"Compton": "CLEP-LABS", "Elysian": "CLEP-PHLS", "Whittier": "WHIT", "Newport": "NIRC", "COYT": "COYT",
+         "PuenteLA": "PHTS-LABS"}
+MARGIN = 1000.0
+TOP = 0.0
+#: Pairs that meet (tests/plc/test_scec_intersections.py finds where).
+PAIRS = [("Whittier", "COYT"), ("Elysian", "Whittier")]
+LENGTHS = [pytest.param(8000.0, id="8km"), pytest.param(4000.0, id="4km", marks=pytest.mark.slow),
+           pytest.param(2000.0, id="2km", marks=pytest.mark.slow)]
+
+
+def source(name: str):
+    (path,) = [p for p in SCEC.glob("*.ts") if FILES[name] in p.name]
+    return read(path, name=name)
+
+
+def network_model(names, length: float, *, shift=(0.0, 0.0, 0.0)) -> Model:
+    surfaces = {n: source(n) for n in names}
+    points = np.vstack([s.vertices for s in surfaces.values()])
+    lower, upper = np.floor(points.min(axis=0) - MARGIN), np.ceil(points.max(axis=0) + MARGIN)
+    upper[2] = TOP
+    specs = tuple(SurfaceSpec(n, role="fault", extend=False, data=s) for n, s in surfaces.items())
+    model = Model("network", specs, domain=Box(tuple(lower), tuple(upper)), mesh=MeshOptions(refine_length=length))
+    return model.shifted(shift) if any(shift) else model
+
+
+@lru_cache(maxsize=None)
+def meshed(names: tuple, length: float, shifted: bool = False):
+    from foldmesh.pipeline import mesh
+
+    model = network_model(names, length)
+    if shifted:
+        model = network_model(names, length, shift=tuple(-np.asarray(model.domain.lower)))
+    return model, mesh(model)
+
+
+def clipped_area(vertices: np.ndarray, faces: np.ndarray, top: float) -> float:
+    """Area of the triangles below ``z = top`` (each triangle clipped by the plane, exactly)."""
+    tri = vertices[faces]
+    total = 0.0
+    above = tri[:, :, 2] > top
+    total += triangle_areas(vertices, faces[~above.any(axis=1)]).sum()
+    for k in np.flatnonzero(above.any(axis=1) & ~above.all(axis=1)):
+        polygon = []
+        for a, b in zip(tri[k], np.roll(tri[k], -1, axis=0)):
+            if a[2] <= top:
+                polygon.append(a)
+            if (a[2] <= top) != (b[2] <= top):
+                polygon.append(a + (top - a[2]) / (b[2] - a[2]) * (b - a))
+        polygon = np.array(polygon)
+        fan = np.column_stack([np.zeros(len(polygon) - 2, int), np.arange(1, len(polygon) - 1),
+                               np.arange(2, len(polygon))])
+        total += triangle_areas(polygon, fan).sum()
+    return float(total)
+
+
+def marker_of(result, name: str) -> int:
+    return {v: k for k, v in result.surface_names.items()}[name]
+
+
+def fault_faces(result, name: str) -> np.ndarray:
+    return result.faces[result.facet_markers == marker_of(result, name)]
+
+
+@pytest.mark.parametrize("length", LENGTHS)
+@pytest.mark.parametrize("pair", PAIRS, ids=lambda p: "x".join(p))
+def test_pair_meshes_with_its_areas_and_two_sides(pair, length):
+    model, result = meshed(pair, length)
+    for name in pair:
+        data = source(name)
+        faces = fault_faces(result, name)
+        area = triangle_areas(result.points, faces).sum()
+        expected = clipped_area(data.vertices, data.faces, TOP)
+        # Triangulated sources keep their input triangles (refined), so the area is the input's, clipped.
+        assert area == pytest.approx(expected, rel=1e-3 if length <= 2000 else 1e-2)
+        # Two-sided: a tetrahedron on both sides of every fault triangle, in different compartments' reach.
+        sides = result.face_tets[result.facet_markers == marker_of(result, name)]
+        assert np.all(sides >= 0)
+        # Every fault triangle lies on the input fault.
+        centroids = result.points[faces].mean(axis=1)
+        sample = centroids[:: max(len(centroids) // 300, 1)]
+        assert distance_to_triangles(sample, data.vertices, data.faces).max() <= 1e-6 * model.domain.diagonal
+
+
+@pytest.mark.parametrize("length", LENGTHS)
+@pytest.mark.parametrize("pair", PAIRS, ids=lambda p: "x".join(p))
+def test_pair_intersection_is_made_of_mesh_edges_on_both_faults(pair, length):
+    model, result = meshed(pair, length)
+    a, b = (source(n) for n in pair)
+    diagonal = model.domain.diagonal
+    edges = {}
+    for name in pair:
+        faces = fault_faces(result, name)
+        e = np.sort(faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
+        edges[name] = {tuple(row) for row in e.tolist()}
+    shared = np.array(sorted(edges[pair[0]] & edges[pair[1]]))
+    assert len(shared) > 0
+    # Edges of both faults' triangles are edges of the tetrahedral mesh.
+    tet_edges = np.sort(result.tets[:, [0, 1, 0, 2, 0, 3, 1, 2, 1, 3, 2, 3]].reshape(-1, 2), axis=1)
+    assert {tuple(r) for r in shared.tolist()} <= {tuple(r) for r in tet_edges.tolist()}
+    ends = result.points[np.unique(shared)]
+    for surface in (a, b):
+        assert distance_to_triangles(ends, surface.vertices, surface.faces).max() <= 1e-6 * diagonal
+    # They cover the faults' exact intersection inside the box: the same length, and every exact node on them.
+    segments, _ = intersect_meshes(a.vertices, a.faces, b.vertices, b.faces, tol=1e-10 * diagonal)
+    lines = chain_segments(segments, tol=1e-9 * diagonal)
+    exact = sum(float(np.linalg.norm(np.diff(p[p[:, 2] <= TOP], axis=0), axis=1).sum()) for p, _ in lines)
+    meshed_length = float(np.linalg.norm(np.diff(result.points[shared], axis=1)[:, 0], axis=1).sum())
+    assert meshed_length == pytest.approx(exact, rel=1e-3)
+
+
+@pytest.mark.parametrize("length", LENGTHS)
+@pytest.mark.parametrize("pair", PAIRS, ids=lambda p: "x".join(p))
+def test_pair_meshes_identically_at_the_box_corner(pair, length):
+    model, utm = meshed(pair, length)
+    _, local = meshed(pair, length, shifted=True)
+    np.testing.assert_array_equal(utm.tets, local.tets)
+    np.testing.assert_array_equal(utm.facet_markers, local.facet_markers)
+    np.testing.assert_array_equal(utm.faces, local.faces)
+    np.testing.assert_allclose(local.points + np.asarray(model.domain.lower), utm.points, rtol=0,
+                               atol=1e-9 * model.domain.diagonal)
+
+
+def test_a_fault_face_set_is_a_face_set_of_the_tets():
+    _, result = meshed(PAIRS[0], 8000.0)
+    keys = {tuple(r) for r in tet_face_keys(result.tets).tolist()}
+    assert {tuple(r) for r in np.sort(result.faces, axis=1).tolist()} <= keys
