@@ -14,10 +14,11 @@ from scipy.spatial import cKDTree
 
 from foldmesh import boundary
 from foldmesh.geometry.pieces import interior_edges
-from foldmesh.geometry.segments import points_on_segments, split_segments
+from foldmesh.geometry.segments import points_on_segments, segment_crossings, split_segments
 from foldmesh.model import Box
 from foldmesh.plc.assemble import unique_rows
 from foldmesh.plc.build import Network
+from foldmesh.plc.merge import WELD_REACH
 from foldmesh.surface import MeshSheet, kept_side, triangulate
 from foldmesh.tol import LOOP_SNAP, Tolerance
 
@@ -74,7 +75,8 @@ def conform_sheet(sheet, index: int, lines, outline_corners: np.ndarray, *, min_
     outline = np.zeros((0, 2)) if sheet.finite else sheet.outline(outline_corners, sheet.length)
     uv, xyz, segments = surface_constraints(lines, index, sheet.to_uv, outline, points=points)
     if isinstance(sheet, MeshSheet):
-        uv, xyz, segments = with_input_edges(sheet, uv, xyz, segments, eps=LOOP_SNAP * sheet.length)
+        uv, xyz, segments = with_input_edges(sheet, uv, xyz, segments, eps=LOOP_SNAP * sheet.length,
+                                             reach=WELD_REACH * LOOP_SNAP * sheet.length)
     tri_uv, triangles = triangulate(uv, segments, length=sheet.length, min_angle=min_angle, snap=tol.quantize,
                                     name=sheet.name, stage="conform",
                                     locate=lambda p: sheet.lift(p) + np.asarray(origin, dtype=float))
@@ -137,11 +139,14 @@ def surface_constraints(lines, surface: int, to_uv, outline_uv: np.ndarray, poin
     return uv, xyz, segments
 
 
-def with_input_edges(sheet, uv: np.ndarray, xyz: np.ndarray, segments: np.ndarray, *, eps: float):
+def with_input_edges(sheet, uv: np.ndarray, xyz: np.ndarray, segments: np.ndarray, *, eps: float,
+                     reach: float | None = None):
     """A triangulated sheet's constraints plus its input vertices and interior edges.
 
-    Input vertices within ``eps`` (in the parameter plane) of a constraint
-    node are that node; the others are added with their exact coordinates.
+    Input vertices within ``reach`` (default ``eps``; in the parameter
+    plane) of a constraint node are that node (the network welds nodes that
+    close: :data:`foldmesh.plc.merge.WELD_REACH`); the others are added with
+    their exact coordinates.
     Interior input edges are split at the constraint nodes that lie on them
     (the intersection lines cross the input edges at their nodes: the lines
     were cut from the input triangles and keep those nodes).
@@ -157,7 +162,7 @@ def with_input_edges(sheet, uv: np.ndarray, xyz: np.ndarray, segments: np.ndarra
     node = np.full(len(vertices), -1, dtype=np.int64)
     if len(uv):
         dist, nearest = cKDTree(uv).query(vertex_uv)
-        close = dist <= eps
+        close = dist <= (eps if reach is None else reach)
         node[used[close]] = nearest[close]
     fresh = used[node[used] < 0]
     node[fresh] = len(uv) + np.arange(len(fresh))
@@ -166,6 +171,34 @@ def with_input_edges(sheet, uv: np.ndarray, xyz: np.ndarray, segments: np.ndarra
     edges = node[interior_edges(sheet.faces)]
     edges = edges[edges[:, 0] != edges[:, 1]]
     edges = split_segments(edges, points_on_segments(uv[edges], uv, eps=eps))
-    segments = np.vstack([segments, edges])
-    segments = np.unique(np.sort(segments, axis=1), axis=0)
+    edges = np.unique(np.sort(edges, axis=1), axis=0)
+    edges = edges[edges[:, 0] != edges[:, 1]]
+    edges = edges[~_conflicting(uv, edges, segments, eps)]
+    segments = np.unique(np.sort(np.vstack([segments, edges]), axis=1), axis=0)
     return uv, xyz, segments[segments[:, 0] != segments[:, 1]]
+
+
+def _conflicting(uv: np.ndarray, edges: np.ndarray, segments: np.ndarray, eps: float) -> np.ndarray:
+    """Which input edges Triangle could not keep together with the lines ``segments``, shape (e,) bool.
+
+    An input edge that crosses a line segment away from a shared vertex, or
+    passes within ``eps`` of a line node it does not end at (where an input
+    boundary lies along another surface within the snap distance, with
+    sliver triangles), is left out: the lines are shared with other
+    surfaces and must stay; without that edge the refined triangles there
+    follow the input a little less closely.
+    """
+    bad = np.zeros(len(edges), dtype=bool)
+    if len(segments) == 0 or len(edges) == 0:
+        return bad
+    hits = segment_crossings(uv[edges], uv[segments], eps=0.0)
+    if len(hits):
+        i, j = hits[:, 0].astype(np.int64), hits[:, 1].astype(np.int64)
+        shared = (edges[i][:, :, None] == segments[j][:, None, :]).any(axis=(1, 2))
+        bad[i[~shared]] = True
+    nodes = np.unique(segments)
+    near = points_on_segments(uv[edges], uv[nodes], eps=eps)
+    if len(near):
+        e, p = near[:, 0].astype(np.int64), nodes[near[:, 1].astype(np.int64)]
+        bad[e[(edges[e, 0] != p) & (edges[e, 1] != p)]] = True
+    return bad

@@ -36,7 +36,7 @@ from foldmesh.tol import LOOP_SNAP
 MERGE_ROUNDS = 3
 #: Nodes of different lines closer than this many snap distances are welded: a crossing found within one snap
 #: distance of two nodes leaves them up to two apart, and an input edge between them crosses both chords.
-WELD_REACH = 1.0
+WELD_REACH = 2.0
 
 __all__ = ["merge_loop_crossings"]
 
@@ -87,7 +87,7 @@ def merge_loop_crossings(lines: list[Line], loops: list[Line], sheets, *, tol: f
             for q in members:  # the loops keep every node: input boundary vertices and line ends
                 if every[q].pair[0] != every[q].pair[1]:
                     every[q] = _dedupe(every[q], LOOP_SNAP * sheet.length)
-            welded = _weld_nodes(every, members, WELD_REACH * LOOP_SNAP * sheet.length, tol, walls)
+            welded = _weld_nodes(every, members, WELD_REACH * LOOP_SNAP * sheet.length, tol, walls, sheet.to_uv)
             inserts = _sheet_crossings(every, members, sheet, tol)
             if welded:
                 lines, loops = every[: len(lines)], every[len(lines):]
@@ -114,7 +114,8 @@ def _snap(line: Line, eps: float, tol: float) -> float:
     return eps if line.pair[0] == line.pair[1] else tol
 
 
-def _weld_nodes(every: list[Line], members: list[int], eps: float, tol: float, walls=frozenset()) -> bool:
+def _weld_nodes(every: list[Line], members: list[int], eps: float, tol: float, walls=frozenset(),
+                to_uv=lambda p: p) -> bool:
     """Give nodes of lines of different surface pairs on one sheet within ``eps`` of each other one place, in place.
 
     Each cluster of such nodes moves to its first node on a wall line (a
@@ -129,7 +130,8 @@ def _weld_nodes(every: list[Line], members: list[int], eps: float, tol: float, w
 
     points = np.vstack([every[q].points for q in members])
     owner = np.repeat(np.arange(len(members)), [len(every[q].points) for q in members])
-    pairs = cKDTree(points).query_pairs(eps, output_type="ndarray")
+    # Close in the sheet's parameter plane, where Triangle sees them (a steep sheet's nodes may differ more in 3D).
+    pairs = cKDTree(to_uv(points)).query_pairs(eps, output_type="ndarray")
     if len(pairs) == 0:
         return False
     gap = np.linalg.norm(points[pairs[:, 0]] - points[pairs[:, 1]], axis=1)
