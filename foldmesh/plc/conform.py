@@ -74,6 +74,9 @@ def conform_sheet(sheet, index: int, lines, outline_corners: np.ndarray, *, min_
     """
     outline = np.zeros((0, 2)) if sheet.finite else sheet.outline(outline_corners, sheet.length)
     uv, xyz, segments = surface_constraints(lines, index, sheet.to_uv, outline, points=points)
+    if sheet.finite:
+        rings = [sheet.to_uv(line.points) for line in lines if line.pair == (index, index)]
+        segments = segments[_inside(uv, segments, rings)] if rings else segments
     if isinstance(sheet, MeshSheet):
         uv, xyz, segments = with_input_edges(sheet, uv, xyz, segments, eps=LOOP_SNAP * sheet.length,
                                              reach=WELD_REACH * LOOP_SNAP * sheet.length)
@@ -176,6 +179,27 @@ def with_input_edges(sheet, uv: np.ndarray, xyz: np.ndarray, segments: np.ndarra
     edges = edges[~_conflicting(uv, edges, segments, eps)]
     segments = np.unique(np.sort(np.vstack([segments, edges]), axis=1), axis=0)
     return uv, xyz, segments[segments[:, 0] != segments[:, 1]]
+
+
+def _inside(uv: np.ndarray, segments: np.ndarray, loops_uv: list[np.ndarray]) -> np.ndarray:
+    """Which segments lie inside a finite sheet's region (its outer loop minus its holes), shape (s,) bool.
+
+    The network cuts lines at the loops (:mod:`foldmesh.plc.merge`); a last
+    sliver of a line that ends a hair outside its loop would be eaten by
+    Triangle with the outside and reported lost.  Segments of the loops
+    themselves (midpoints on them) count as inside.
+    """
+    middle = 0.5 * (uv[segments[:, 0]] + uv[segments[:, 1]])
+    inside = boundary.points_in_loop(middle, loops_uv[0])
+    for hole in loops_uv[1:]:
+        inside &= ~boundary.points_in_loop(middle, hole)
+    if inside.all():
+        return inside
+    ring = np.vstack([np.stack([loop, np.roll(loop, -1, axis=0)], axis=1) for loop in loops_uv])
+    outside = np.flatnonzero(~inside)
+    on = points_on_segments(ring, middle[outside], eps=1e-9 * float(np.ptp(uv, axis=0).max()))
+    inside[outside[np.unique(on[:, 1].astype(np.int64))]] = True
+    return inside
 
 
 def _conflicting(uv: np.ndarray, edges: np.ndarray, segments: np.ndarray, eps: float) -> np.ndarray:

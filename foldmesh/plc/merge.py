@@ -103,7 +103,7 @@ def merge_loop_crossings(lines: list[Line], loops: list[Line], sheets, *, tol: f
     for k, sheet in enumerate(sheets):
         mine = [loop for loop in loops if loop.pair == (k, k)]
         if sheet.finite and mine:
-            lines, cut = _cut_outside(lines, k, mine, sheet, LOOP_SNAP * sheet.length)
+            lines, cut = _cut_outside(lines, k, mine, sheet, tol)
             if cut:
                 cuts[k] = cut
     return lines, loops, cuts
@@ -282,8 +282,9 @@ def _cut_outside(lines: list[Line], k: int, loops: list[Line], sheet, eps: float
     """The lines, those on finite sheet ``k`` without their segments outside its loops (in its parameter plane).
 
     A segment is outside when its midpoint lies outside the outer loop or
-    inside a hole, farther than ``eps`` from every loop (a segment along the
-    loop, a wall line where the surface's edge lies on the wall, is kept).
+    inside a hole, farther than ``eps`` from every loop (a segment on the
+    loop -- a wall line where the surface's edge lies on the wall, sharing
+    the loop's nodes -- is kept).
     Returns the lines in their order, each of ``k``'s split into the runs of
     its kept segments, and how many segments were dropped.
     """
