@@ -22,7 +22,10 @@ from foldmesh.plc.merge import WELD_REACH
 from foldmesh.surface import MeshSheet, kept_side, triangulate
 from foldmesh.tol import LOOP_SNAP, Tolerance
 
-__all__ = ["surface_constraints", "conform_surfaces", "conform_sheet", "with_input_edges"]
+__all__ = ["surface_constraints", "conform_surfaces", "conform_sheet", "with_input_edges", "lines_near"]
+
+#: How many of the nearest lines an error names.
+NAMED_LINES = 3
 
 
 def conform_surfaces(sheets, network: Network, sides: dict, box: Box, *, min_angle: float,
@@ -49,7 +52,8 @@ def conform_surfaces(sheets, network: Network, sides: dict, box: Box, *, min_ang
     pieces = []
     for k, sheet in enumerate(sheets):
         vertices, triangles = conform_sheet(sheet, k, network.lines, corners, min_angle=min_angle, tol=tol,
-                                            points=network.wells.crossings.get(k), origin=origin)
+                                            points=network.wells.crossings.get(k), origin=origin,
+                                            names=[s.name for s in sheets])
         centroids = vertices[triangles].mean(axis=1)
         keep = box.contains(centroids, tol=tol.snap_distance) & kept_side(centroids, sides.get(k, []), sheets)
         pieces.append((vertices, triangles[keep], sheet.marker))
@@ -57,11 +61,13 @@ def conform_surfaces(sheets, network: Network, sides: dict, box: Box, *, min_ang
 
 
 def conform_sheet(sheet, index: int, lines, outline_corners: np.ndarray, *, min_angle: float, tol: Tolerance,
-                  points=None, origin=(0.0, 0.0, 0.0)) -> tuple[np.ndarray, np.ndarray]:
+                  points=None, origin=(0.0, 0.0, 0.0), names=None) -> tuple[np.ndarray, np.ndarray]:
     """One sheet triangulated with its lines as constraints and lifted; constraint nodes keep their coordinates.
 
     A finite sheet is bounded by its own loops (which are among its lines);
-    an unbounded one by its outline around ``outline_corners``.  Triangles in
+    an unbounded one by its outline around ``outline_corners``.  ``names``
+    (surface index -> name) lets an error name the surfaces whose lines meet
+    at the place (:func:`lines_near`).  Triangles in
     the holes of a sheet with several loops are dropped.  A triangulated
     source keeps every input vertex and edge (:func:`with_input_edges`): its
     triangles are a refinement of the input triangles, so it lies exactly on
@@ -82,7 +88,8 @@ def conform_sheet(sheet, index: int, lines, outline_corners: np.ndarray, *, min_
                                              reach=WELD_REACH * LOOP_SNAP * sheet.length)
     tri_uv, triangles = triangulate(uv, segments, length=sheet.length, min_angle=min_angle, snap=tol.quantize,
                                     name=sheet.name, stage="conform",
-                                    locate=lambda p: sheet.lift(p) + np.asarray(origin, dtype=float))
+                                    locate=lambda p: sheet.lift(p) + np.asarray(origin, dtype=float),
+                                    context=lambda p: lines_near(p, lines, index, sheet, names))
     if len(sheet.loops) > 1:
         centroids = tri_uv[triangles].mean(axis=1)
         in_hole = np.zeros(len(triangles), dtype=bool)
@@ -179,6 +186,31 @@ def with_input_edges(sheet, uv: np.ndarray, xyz: np.ndarray, segments: np.ndarra
     edges = edges[~_conflicting(uv, edges, segments, eps)]
     segments = np.unique(np.sort(np.vstack([segments, edges]), axis=1), axis=0)
     return uv, xyz, segments[segments[:, 0] != segments[:, 1]]
+
+
+def lines_near(point_uv, lines, index: int, sheet, names=None) -> str:
+    """Which lines of sheet ``index`` pass nearest to a (2,) parameter point, as message text.
+
+    ``"lines with 'B' (12.5 away), with 'C' (13.1 away) and its own boundary loop (20.3 away)"``: the
+    other surface of each line (or the sheet's loop), distances in the parameter plane.
+    """
+    point = np.asarray(point_uv, dtype=float).reshape(2)
+    found = []
+    for line in lines:
+        if index not in line.pair or len(line.points) < 2:
+            continue
+        segs = sheet.to_uv(np.stack([line.points[:-1], line.points[1:]], axis=1).reshape(-1, 3)).reshape(-1, 2, 2)
+        a, d = segs[:, 0], segs[:, 1] - segs[:, 0]
+        t = np.clip(np.einsum("ij,ij->i", point - a, d) / np.maximum(np.einsum("ij,ij->i", d, d), 1e-300), 0, 1)
+        other = line.pair[1] if line.pair[0] == index else line.pair[0]
+        label = "its own boundary loop" if other == index else (
+            f"with {names[other]!r}" if names is not None else f"with surface {other}")
+        found.append((float(np.linalg.norm(a + t[:, None] * d - point, axis=1).min()), label))
+    found = sorted(set(found))[:NAMED_LINES]
+    if not found:
+        return "no line passes there"
+    parts = [f"{label} ({dist:.3g} away)" for dist, label in found]
+    return "lines there: " + ", ".join(parts)
 
 
 def _inside(uv: np.ndarray, segments: np.ndarray, loops_uv: list[np.ndarray]) -> np.ndarray:

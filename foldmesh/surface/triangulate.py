@@ -26,6 +26,7 @@ def triangulate(
     holes: np.ndarray | None = None,
     stage: str = "surfaces",
     locate=None,
+    context=None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Quality conforming triangulation of a planar straight-line graph.
 
@@ -54,6 +55,9 @@ def triangulate(
         segments, is left empty.
     stage : str
         The pipeline stage, for messages.
+    context : callable, optional
+        (2,) parameter point -> text naming what is there (the lines of which
+        surfaces), added to the place in messages.
     locate : callable, optional
         Maps (k, 2) parameter points to (k, 3) points in the user's frame, so
         that messages give a place the user can find; without it they give
@@ -85,7 +89,7 @@ def triangulate(
     pslg = {"vertices": local, "segments": segments}
     if holes is not None and len(holes):
         pslg["holes"] = np.ascontiguousarray(snap(holes) if snap is not None else holes, dtype=float)
-    where = _where_function(locate)
+    where = _where_function(locate, context)
     check_pslg(local, segments, name=name, stage=stage, where=where)
 
     def crashed(what: str) -> SurfaceError:
@@ -105,13 +109,14 @@ def triangulate(
     return uv, tris
 
 
-def _where_function(locate):
-    """A function giving the message text of the place of one (2,) parameter point."""
+def _where_function(locate, context=None):
+    """A function giving the message text of the place of one (2,) parameter point (and ``context(point)``)."""
     def where(point) -> str:
         point = np.asarray(point, dtype=float).reshape(1, 2)
+        extra = f" ({context(point[0])})" if context is not None else ""
         if locate is None:
-            return f"parameter point {[float(f'{c:.6g}') for c in point[0]]}"
-        return f"{[float(f'{c:.6g}') for c in np.asarray(locate(point), dtype=float)[0]]}"
+            return f"parameter point {[float(f'{c:.6g}') for c in point[0]]}{extra}"
+        return f"{[float(f'{c:.10g}') for c in np.asarray(locate(point), dtype=float)[0]]}{extra}"
     return where
 
 

@@ -1,0 +1,69 @@
+"""Constraint merging on a finite sheet (foldmesh.plc.merge): crossings of its lines with its own loop."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from foldmesh.datatypes import PlaneFrame
+from foldmesh.geometry.resample import subdivide_loop
+from foldmesh.plc.merge import merge_loop_crossings
+from foldmesh.plc.network import Line
+from foldmesh.surface.sheet import Sheet
+
+LENGTH = 100.0
+FLAT = PlaneFrame(np.zeros(3), np.eye(3))
+
+
+def square_sheet() -> Sheet:
+    ring = subdivide_loop(np.array([[0, 0], [1000, 0], [1000, 1000], [0, 1000]], float), LENGTH)
+    loop = np.column_stack([ring, np.zeros(len(ring))])
+    return Sheet("F", 1, "fault", FLAT, None, LENGTH, (loop,))
+
+
+def other_sheet() -> Sheet:
+    return Sheet("G", 2, "fault", PlaneFrame(np.zeros(3), np.array([[1.0, 0, 0], [0, 0, 1], [0, -1, 0]])), None,
+                 LENGTH)
+
+
+def nodes_of(line: Line) -> set:
+    return {tuple(p) for p in line.points.round(9).tolist()}
+
+
+def test_a_line_leaving_the_sheet_is_cut_at_a_node_of_the_loop():
+    sheets = [square_sheet(), other_sheet()]
+    loop = Line((0, 0), sheets[0].loops[0].copy(), True, np.zeros(0, dtype=np.int64))
+    # A line of both sheets that starts inside and runs 300 past the loop's edge x = 1000, crossing it mid-chord.
+    x = np.linspace(400.0, 1300.0, 10)
+    line = Line((0, 1), np.column_stack([x, np.full(10, 333.3), np.zeros(10)]), False)
+    lines, loops, cuts = merge_loop_crossings([line], [loop], sheets, tol=1e-6)
+    assert cuts == {0: 3}
+    (kept,) = lines
+    assert kept.points[:, 0].max() == 1000.0 and kept.points[:, 0].min() == 400.0
+    # Its new end is a fixed node of the loop, at identical coordinates.
+    end = tuple(kept.points[-1].round(9))
+    assert end == (1000.0, 333.3, 0.0) and end in nodes_of(loops[0])
+    assert len(kept.points) - 1 in kept.fixed
+
+
+def test_a_line_along_the_loop_shares_its_nodes():
+    sheets = [square_sheet(), other_sheet()]
+    loop = Line((0, 0), sheets[0].loops[0].copy(), True, np.zeros(0, dtype=np.int64))
+    # A line within 0.05 (below the snap distance, 0.1) of the loop's edge y = 0, with nodes between the loop's.
+    x = np.array([150.0, 230.0, 310.0, 390.0])
+    line = Line((0, 1), np.column_stack([x, np.full(4, 0.05), np.zeros(4)]), False)
+    lines, loops, _ = merge_loop_crossings([line], [loop], sheets, tol=1e-6)
+    (kept,) = lines
+    # Every node of the line is a node of the loop (the loop moved onto it by at most the snap distance)...
+    assert nodes_of(kept) <= nodes_of(loops[0])
+    # ... and the loop's nodes between them are on the line: the coincident stretch is the same segments.
+    inner = [p for p in loops[0].points if 150.0 < p[0] < 390.0 and p[1] < 1.0]
+    assert {tuple(p) for p in np.round(inner, 9).tolist()} <= nodes_of(kept)
+    np.testing.assert_array_equal(kept.points[:, 1], 0.05)  # the line kept its place
+
+
+def test_nothing_changes_without_crossings():
+    sheets = [square_sheet(), other_sheet()]
+    loop = Line((0, 0), sheets[0].loops[0].copy(), True, np.zeros(0, dtype=np.int64))
+    line = Line((0, 1), np.array([[200.0, 500, 0], [500, 500, 0], [800, 500, 0]]), False)
+    lines, loops, cuts = merge_loop_crossings([line], [loop], sheets, tol=1e-6)
+    assert cuts == {} and lines[0] is line and loops[0] is loop
