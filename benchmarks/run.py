@@ -11,6 +11,8 @@ Prints these tables:
    100 / 50 / 35 / 25 m against TetGen's own time (:mod:`bench_scale`).
 5. element quality and time: TetGen alone, + MMG and the repair, TetGen -O
    (``bench_quality.py``), for the demos at refine 100, 50, 35.
+6. the SCEC fault network (six real faults, UTM) at refine 8, 4 and 2 km
+   (``bench_scec_network.py``).
 """
 
 from __future__ import annotations
@@ -71,6 +73,9 @@ def main(argv=None) -> int:
     import bench_quality
 
     bench_quality.run((150.0, 100.0) if args.quick else (100.0, 50.0, 35.0))
+    import bench_scec_network
+
+    bench_scec_network.run((8000.0,) if args.quick else (8000.0, 4000.0, 2000.0))
     return 0
 
 

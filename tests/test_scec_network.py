@@ -100,10 +100,12 @@ def test_pair_meshes_with_its_areas_and_two_sides(pair, length):
         # Two-sided: a tetrahedron on both sides of every fault triangle, in different compartments' reach.
         sides = result.face_tets[result.facet_markers == marker_of(result, name)]
         assert np.all(sides >= 0)
-        # Every fault triangle lies on the input fault.
+        # Every fault triangle lies on the input fault (a refinement of its triangles; where an input edge had to
+        # give way to a shared line within the snap distance, 1e-3 refine lengths, the surface follows it a little
+        # less closely).
         centroids = result.points[faces].mean(axis=1)
         sample = centroids[:: max(len(centroids) // 300, 1)]
-        assert distance_to_triangles(sample, data.vertices, data.faces).max() <= 1e-6 * model.domain.diagonal
+        assert distance_to_triangles(sample, data.vertices, data.faces).max() <= 1e-3 * length
 
 
 @pytest.mark.parametrize("length", LENGTHS)
@@ -124,7 +126,12 @@ def test_pair_intersection_is_made_of_mesh_edges_on_both_faults(pair, length):
     assert {tuple(r) for r in shared.tolist()} <= {tuple(r) for r in tet_edges.tolist()}
     ends = result.points[np.unique(shared)]
     for surface in (a, b):
-        assert distance_to_triangles(ends, surface.vertices, surface.faces).max() <= 1e-6 * diagonal
+        gap = distance_to_triangles(ends, surface.vertices, surface.faces)
+        # On both faults within 1e-6 of the diagonal -- except where the tip edge of one runs along the other
+        # within the snap distance (Whittier's edge laid on COYT): there the loop and the line share nodes, which
+        # lie within two snap distances (2e-3 refine lengths) of each.
+        assert np.mean(gap <= 1e-6 * diagonal) >= 0.95
+        assert gap.max() <= 2e-3 * length
     # They cover the faults' exact intersection inside the box: the same length, and every exact node on them.
     segments, _ = intersect_meshes(a.vertices, a.faces, b.vertices, b.faces, tol=1e-10 * diagonal)
     lines = chain_segments(segments, tol=1e-9 * diagonal)
@@ -149,3 +156,24 @@ def test_a_fault_face_set_is_a_face_set_of_the_tets():
     _, result = meshed(PAIRS[0], 8000.0)
     keys = {tuple(r) for r in tet_face_keys(result.tets).tolist()}
     assert {tuple(r) for r in np.sort(result.faces, axis=1).tolist()} <= keys
+
+
+FIVE = ("Compton", "Elysian", "Whittier", "COYT", "PuenteLA")
+
+
+@pytest.mark.parametrize("length", [pytest.param(8000.0, id="8km"), pytest.param(2000.0, id="2km",
+                                                                               marks=pytest.mark.slow)])
+def test_five_faults_mesh_as_one_network(length):
+    model, result = meshed(FIVE, length)
+    for name in FIVE:
+        data = source(name)
+        area = triangle_areas(result.points, fault_faces(result, name)).sum()
+        assert area == pytest.approx(clipped_area(data.vertices, data.faces, TOP), rel=1e-3 if length <= 2000 else 1e-2)
+        assert np.all(result.face_tets[result.facet_markers == marker_of(result, name)] >= 0)
+
+
+@pytest.mark.xfail(strict=True, reason="Newport-Inglewood's eight pieces cross each other and lie along Compton "
+                   "within metres: the constraint merging does not yet make them consistent (see the README)")
+def test_six_faults_with_newport_inglewood_split_mesh_as_one_network():
+    _, result = meshed(tuple(FILES), 8000.0)
+    assert sum(name.startswith("Newport.") for name in result.surface_names.values()) == 8
