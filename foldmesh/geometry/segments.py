@@ -108,7 +108,7 @@ def polyline_segments(points: np.ndarray, closed: bool) -> np.ndarray:
     return np.stack([points[: len(nxt)], nxt], axis=1)
 
 
-def points_on_segments(segments: np.ndarray, points: np.ndarray, *, eps: float) -> np.ndarray:
+def points_on_segments(segments: np.ndarray, points: np.ndarray, *, eps: float, near_ends: bool = False) -> np.ndarray:
     """Which points lie on which 2D segments, away from their ends.
 
     Parameters
@@ -117,7 +117,7 @@ def points_on_segments(segments: np.ndarray, points: np.ndarray, *, eps: float) 
     points : (n, 2) float
     eps : float
         A point within ``eps`` of a segment lies on it, unless it is within
-        ``eps`` of one of the segment's ends.
+        ``eps`` of one of the segment's ends (``near_ends``: those count too).
 
     Returns
     -------
@@ -137,7 +137,10 @@ def points_on_segments(segments: np.ndarray, points: np.ndarray, *, eps: float) 
     pt = np.fromiter((i for n in near for i in n), dtype=np.int64, count=int(counts.sum()))
     t = np.einsum("kd,kd->k", points[pt] - a[seg], d[seg]) / np.maximum(length[seg] ** 2, 1e-300)
     foot = a[seg] + t[:, None] * d[seg]
-    on = (np.linalg.norm(points[pt] - foot, axis=1) <= eps) & (t * length[seg] > eps) & ((1 - t) * length[seg] > eps)
+    margin = -eps if near_ends else eps
+    on = (np.linalg.norm(points[pt] - foot, axis=1) <= eps) & (t * length[seg] > margin) \
+        & ((1 - t) * length[seg] > margin)
+    t = np.clip(t, 0.0, 1.0)
     rows = np.column_stack([seg[on], pt[on], t[on]])
     return rows[np.lexsort((rows[:, 2], rows[:, 0]))]
 

@@ -211,7 +211,21 @@ def _sheet_crossings(every: list[Line], members: list[int], sheet, tol: float) -
             if loop_x != loop_y:
                 line, loop = (qy, qx) if loop_x else (qx, qy)
                 _along_loop(every, line, loop, segs, uv, eps, inserts)
+            elif not (loop_x or loop_y):
+                _end_on_line(every, qx, qy, segs, uv, eps, inserts)
+                _end_on_line(every, qy, qx, segs, uv, eps, inserts)
     return inserts
+
+
+def _end_on_line(every: list[Line], end_of: int, on: int, segs: dict, uv: dict, eps: float, inserts: dict) -> None:
+    """An end of line ``end_of`` within ``eps`` of a chord of line ``on`` (a T-junction) becomes a node of it."""
+    line = every[end_of]
+    if line.closed:
+        return
+    ends = np.vstack([uv[end_of][0, 0], uv[end_of][-1, 1]])
+    for j, p, t in points_on_segments(uv[on], ends, eps=eps):
+        point = line.points[0] if int(p) == 0 else line.points[-1]
+        inserts.setdefault(on, []).append((int(j), float(t), point))
 
 
 def _along_loop(every: list[Line], line: int, loop: int, segs: dict, uv: dict, eps: float, inserts: dict) -> None:
