@@ -20,6 +20,7 @@ from foldmesh.errors import InputError
 
 __all__ = [
     "LOOP_SNAP",
+    "PLANAR_MESH",
     "Tolerance",
     "EDGE_ON_AREA",
     "VERTEX_SLACK",
@@ -66,6 +67,10 @@ FACE_CONTACT_AREA = 1.0
 #: rewrites its tetrahedra: they must tile the same region, so the sum changes by round-off only (~1e-15); a lost or
 #: moved surface triangle changes it by a tetrahedron's share, ~1e-5 at any practical refine length.
 OPTIMIZED_VOLUME = 1e-9
+#: Height spread (relative to its extent) of a triangulated source's vertices off their PCA plane below which it is
+#: a plane: remeshing it freely keeps it exactly (round-off of real coordinates is ~1e-15), so it need not keep its
+#: input triangulation (foldmesh.surface.MeshSheet.keeps_input).
+PLANAR_MESH = 1e-9
 #: Distance (in refine lengths of a finite surface) within which a chord of one of its lines and a chord of its own
 #: boundary loop touch: Triangle cannot keep two constraints that cross or touch without a shared vertex, and a
 #: node closer than this to a constraint gives triangles a thousand times smaller than asked for; the loop (a free

@@ -109,7 +109,7 @@ def _keep_input_crossings(lines: list[Line], sheets) -> list[Line]:
     """
     out = []
     for line in lines:
-        if any(isinstance(sheets[k], MeshSheet) for k in line.pair):
+        if any(isinstance(sheets[k], MeshSheet) and sheets[k].keeps_input for k in line.pair):
             line = Line(line.pair, line.points, line.closed, np.arange(len(line.points), dtype=np.int64))
         out.append(line)
     return out

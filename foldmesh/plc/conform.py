@@ -84,8 +84,7 @@ def conform_sheet(sheet, index: int, lines, outline_corners: np.ndarray, *, min_
         loops = [line for line in lines if line.pair == (index, index)]
         if loops:
             segments = segments[_inside(uv, segments, [sheet.to_uv(line.points) for line in loops])]
-            segments = _split_loops_at_nodes(uv, xyz, segments, loops, eps=LOOP_SNAP * sheet.length)
-    if isinstance(sheet, MeshSheet):
+    if isinstance(sheet, MeshSheet) and sheet.keeps_input:
         uv, xyz, segments = with_input_edges(sheet, uv, xyz, segments, eps=LOOP_SNAP * sheet.length,
                                              reach=WELD_REACH * LOOP_SNAP * sheet.length)
     tri_uv, triangles = triangulate(uv, segments, length=sheet.length, min_angle=min_angle, snap=tol.quantize,
@@ -215,27 +214,6 @@ def lines_near(point_uv, lines, index: int, sheet, names=None) -> str:
     return "lines there: " + ", ".join(parts)
 
 
-def _split_loops_at_nodes(uv, xyz, segments, loops, *, eps: float) -> np.ndarray:
-    """The sheet's loop segments split at the constraint nodes that lie on them (within ``eps``).
-
-    A line end that the network put on a loop chord but the loop did not
-    receive (two nodes merged there) would leave a vertex on a constraint;
-    the loop belongs to this sheet alone, so splitting it here keeps every
-    other surface as it is.
-    """
-    fixed = np.flatnonzero(np.all(np.isfinite(xyz), axis=1))
-    tree = cKDTree(xyz[fixed])
-    ring_nodes = [fixed[tree.query(line.points)[1]] for line in loops]
-    ring = np.unique(np.sort(np.vstack([np.column_stack([r, np.roll(r, -1)]) for r in ring_nodes]), axis=1), axis=0)
-    ring = ring[ring[:, 0] != ring[:, 1]]
-    keys = segments[:, 0] * len(uv) + segments[:, 1]
-    is_ring = np.isin(keys, ring[:, 0] * len(uv) + ring[:, 1])
-    on = points_on_segments(uv[segments[is_ring]], uv, eps=eps)
-    if len(on) == 0:
-        return segments
-    return np.unique(np.sort(np.vstack([segments[~is_ring], split_segments(segments[is_ring], on)]), axis=1), axis=0)
-
-
 def _inside(uv: np.ndarray, segments: np.ndarray, loops_uv: list[np.ndarray]) -> np.ndarray:
     """Which segments lie inside a finite sheet's region (its outer loop minus its holes), shape (s,) bool.
 
@@ -276,7 +254,7 @@ def _conflicting(uv: np.ndarray, edges: np.ndarray, segments: np.ndarray, eps: f
         shared = (edges[i][:, :, None] == segments[j][:, None, :]).any(axis=(1, 2))
         bad[i[~shared]] = True
     nodes = np.unique(segments)
-    near = points_on_segments(uv[edges], uv[nodes], eps=eps, near_ends=True)
+    near = points_on_segments(uv[edges], uv[nodes], eps=eps)
     if len(near):
         e, p = near[:, 0].astype(np.int64), nodes[near[:, 1].astype(np.int64)]
         bad[e[(edges[e, 0] != p) & (edges[e, 1] != p)]] = True

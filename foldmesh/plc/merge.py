@@ -190,7 +190,7 @@ def _sheet_crossings(every: list[Line], members: list[int], sheet, tol: float) -
     segs = {q: polyline_segments(every[q].points, every[q].closed) for q in members}
     uv = {q: sheet.to_uv(segs[q].reshape(-1, 3)).reshape(-1, 2, 2) for q in members}
     inserts: dict[int, list] = {}
-    if isinstance(sheet, MeshSheet):
+    if isinstance(sheet, MeshSheet) and sheet.keeps_input:
         _input_edge_crossings(every, members, sheet, segs, uv, eps, tol, inserts)
     for x, qx in enumerate(members):
         for qy in members[x + 1:]:

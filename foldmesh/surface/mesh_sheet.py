@@ -49,6 +49,24 @@ class MeshSheet(Sheet):
     #: The parameter plane is the PCA plane of the vertices.
     unfold = "pca"
 
+    @property
+    def keeps_input(self) -> bool:
+        """Whether its mesh keeps the input vertices and edges (a curved surface) or may remesh freely (a plane).
+
+        A remeshed curved surface cuts the corners of its input triangles, so
+        it would meet the other surfaces away from the intersection lines
+        computed on the input; a planar one is the same plane however it is
+        triangulated.  Planar: every vertex within
+        :data:`~foldmesh.tol.PLANAR_MESH` of the extent from the PCA plane.
+        """
+        from foldmesh.tol import PLANAR_MESH
+
+        vertices = np.asarray(self.vertices, dtype=float)
+        if len(vertices) == 0:
+            return False
+        height = self.frame.to_local(vertices)[:, 2]
+        return bool(np.ptp(height) > PLANAR_MESH * float(np.ptp(vertices, axis=0).max()))
+
     def rings(self, spacing: float) -> list[np.ndarray]:
         """The loops, every edge split into equal parts no longer than ``spacing``: list of (k, 3).
 
