@@ -42,6 +42,7 @@ __all__ = [
     "UnitSpec",
     "Model",
     "Realization",
+    "Stratigraphy",
     "model_hash",
     "load_model",
     "model_from_dict",
@@ -53,6 +54,8 @@ __all__ = [
     "MESHERS",
     "OPTIMIZERS",
     "EXPORT_FORMATS",
+    "RELATIONS",
+    "ON_CROSSING",
 ]
 
 Role = Literal["horizon", "fault", "boundary"]
@@ -66,6 +69,11 @@ Optimizer = Literal["mmg", "tetgen", "none"]
 #: ``[export] formats``: "vtu" (mesh.vtu + surfaces.vtu, always), "exodus" (mesh.exo), "gmsh" (mesh.msh),
 #: "ogs" (ogs/<surface>.vtu boundary meshes), "stl" / "obj" (surfaces/<surface>.stl / .obj).
 ExportFormat = Literal["vtu", "exodus", "gmsh", "ogs", "stl", "obj"]
+#: ``[stratigraphy] relations``: how a horizon relates to the older ones below it (GemPy: ERODE, ONLAP; the
+#: oldest horizon of the column is GemPy's BASEMENT).
+Relation = Literal["conformable", "erode", "onlap"]
+#: ``[stratigraphy] on_crossing``: what happens where two conformable horizons' fits cross inside the domain.
+OnCrossing = Literal["resolve", "error"]
 
 ROLES: tuple[str, ...] = get_args(Role)
 BOUNDARY_METHODS: tuple[str, ...] = get_args(BoundaryMethod)
@@ -74,6 +82,8 @@ INTERPOLATIONS: tuple[str, ...] = get_args(Interpolation)
 MESHERS: tuple[str, ...] = get_args(Mesher)
 OPTIMIZERS: tuple[str, ...] = get_args(Optimizer)
 EXPORT_FORMATS: tuple[str, ...] = get_args(ExportFormat)
+RELATIONS: tuple[str, ...] = get_args(Relation)
+ON_CROSSING: tuple[str, ...] = get_args(OnCrossing)
 
 #: Triangle does not terminate for minimum angles above about 34 degrees.
 MAX_MIN_ANGLE = 34.0
@@ -346,7 +356,7 @@ class SurfaceSpec:
     unfold: UnfoldMethod = "auto"
     interpolation: Interpolation = "tps"
     refine_length: float | None = None
-    smoothing: float = 0.0
+    smoothing: float | str = 0.0
     extend: bool = True
     bounded_by: tuple[str, ...] | None = None
     depth_sigma: float | None = None
@@ -364,9 +374,7 @@ class SurfaceSpec:
                              "TriSurface)")
         if self.data is not None:
             check_surface_data(label, self.data)
-        smoothing = _number(label, "smoothing", self.smoothing)
-        if not (np.isfinite(smoothing) and smoothing >= 0):
-            raise _fail(label, "smoothing", self.smoothing, "must be a finite number >= 0 (0 interpolates exactly)")
+        smoothing = _smoothing(label, self.smoothing)
         _set(self, source=_path(label, "source", self.source), role=_choice(label, "role", self.role, ROLES),
              as_points=_flag(label, "as_points", self.as_points),
              boundary=_choice(label, "boundary", self.boundary, BOUNDARY_METHODS),
@@ -388,6 +396,18 @@ class SurfaceSpec:
                              "triangle are the boundary), but "
                              + ("as_points = true" if self.as_points else "its data hold only points")
                              + '; use boundary = "alpha" or "convex" for a cloud')
+
+
+def _smoothing(label: str, value) -> float | str:
+    if value == "auto":
+        return "auto"
+    problem = 'must be a finite number >= 0 (0 interpolates exactly) or "auto" (chosen from the data\'s noise)'
+    if isinstance(value, str):
+        raise _fail(label, "smoothing", value, problem)
+    smoothing = _number(label, "smoothing", value)
+    if not (np.isfinite(smoothing) and smoothing >= 0):
+        raise _fail(label, "smoothing", value, problem)
+    return smoothing
 
 
 def check_surface_data(label: str, data) -> None:
@@ -498,6 +518,65 @@ class Realization:
 
 
 @dataclass(frozen=True)
+class Stratigraphy:
+    """The stratigraphic column (``[stratigraphy]``): the order of the horizons and how each meets the older ones.
+
+    Parameters
+    ----------
+    order : tuple of str, optional
+        Every horizon of the model, youngest (top) first.  Default: inferred
+        from the data (which horizon lies above which where both have data),
+        written to summary.json.
+    relations : dict
+        Horizon name -> ``"conformable"`` (default), ``"erode"`` (an
+        unconformity: every older horizon's part above it is cut away) or
+        ``"onlap"`` (it ends against the older horizons it meets).
+    on_crossing : {"resolve", "error"}
+        Where two conformable horizons' fits cross inside the domain (a data
+        gap, an extension): "resolve" makes one end against the other (the
+        one whose data do not constrain the crossing) and warns; "error"
+        refuses the model.
+    """
+
+    order: tuple[str, ...] | None = None
+    relations: dict = field(default_factory=dict)
+    on_crossing: OnCrossing = "resolve"
+
+    def __post_init__(self) -> None:
+        label = "[stratigraphy]"
+        order = _names(label, "order", self.order)
+        if order is not None:
+            seen = [n for k, n in enumerate(order) if n in order[:k]]
+            if seen:
+                raise ModelError(f"{label} order = {list(order)}: {seen[0]!r} is listed twice; list every horizon "
+                                 "once, youngest first")
+        relations = self.relations
+        if not isinstance(relations, dict) or not all(isinstance(k, str) for k in relations):
+            raise _fail(label, "relations", relations, 'must be a table of horizon name = "conformable" | "erode" | '
+                        '"onlap"')
+        relations = {k: _choice(label, f"relations.{k}", v, RELATIONS) for k, v in relations.items()}
+        _set(self, order=order, relations=relations,
+             on_crossing=_choice(label, "on_crossing", self.on_crossing, ON_CROSSING))
+
+    def relation(self, name: str) -> str:
+        """How horizon ``name`` meets the older horizons."""
+        return self.relations.get(name, "conformable")
+
+    def check(self, surfaces: tuple["SurfaceSpec", ...]) -> None:
+        """Refuse a column naming a surface that is not a horizon of the model, or leaving one out."""
+        horizons = [s.name for s in surfaces if s.role == "horizon"]
+        named = [("order", n) for n in self.order or ()] + [("relations", n) for n in self.relations]
+        for key, name in named:
+            if name not in horizons:
+                raise ModelError(f"[stratigraphy] {key} names {name!r}, which is not a horizon of the model; the "
+                                 f"horizons: {horizons}")
+        missing = [n for n in horizons if self.order is not None and n not in self.order]
+        if missing:
+            raise ModelError(f"[stratigraphy] order = {list(self.order)} leaves out the horizon(s) {missing}; list "
+                             "every horizon, youngest first (or leave order out to infer it from the data)")
+
+
+@dataclass(frozen=True)
 class Model:
     """A complete model: domain, options, surfaces, wells and units.
 
@@ -515,6 +594,7 @@ class Model:
     path: Path | None = None
     export: tuple[str, ...] = ("vtu",)
     realization: Realization | None = None
+    stratigraphy: Stratigraphy = field(default_factory=Stratigraphy)
 
     def __post_init__(self) -> None:
         name = _name("[model]", self.name)
@@ -534,6 +614,9 @@ class Model:
         _check_unique("well", [w.name for w in self.wells])
         _check_unique("unit", [u.name for u in self.units])
         _check_bounded_by(self.surfaces)
+        if not isinstance(self.stratigraphy, Stratigraphy):
+            raise ModelError(f"{label}: stratigraphy must be a Stratigraphy, got {type(self.stratigraphy).__name__}")
+        self.stratigraphy.check(self.surfaces)
         ids = [u.material_id for u in self.units]
         if len(set(ids)) != len(ids):
             # Several units may not share an id: one unit already takes several seeds.
@@ -654,7 +737,7 @@ def _check_bounded_by(surfaces: tuple[SurfaceSpec, ...]) -> None:
 
 # --- TOML --------------------------------------------------------------------------------------
 
-_TABLES = {"model", "domain", "mesh", "surface", "well", "unit", "export"}
+_TABLES = {"model", "domain", "mesh", "surface", "well", "unit", "export", "stratigraphy"}
 #: Keys each table may hold; their values are checked by the dataclasses.
 _KEYS = {
     "model": {"name"},
@@ -664,6 +747,7 @@ _KEYS = {
     "well": {f.name for f in fields(WellSpec)} - {"data"},
     "unit": {"name", "material_id", "seed", "seeds"},
     "export": {"formats"},
+    "stratigraphy": {f.name for f in fields(Stratigraphy)},
 }
 
 
@@ -725,8 +809,9 @@ def model_from_dict(document: dict, *, base=".", where: str = "model", path: Pat
         units = tuple(_unit(t, i) for i, t in enumerate(_array(document, "unit")))
         formats = _table(document, "export").get("formats", ["vtu"])
         domain = _box(domain_table["box"]) if "box" in domain_table else None
+        column = Stratigraphy(**_table(document, "stratigraphy"))
         return Model(name=model_table.get("name", path.stem if path else "model"), surfaces=surfaces, domain=domain,
-                     mesh=mesh, wells=wells, units=units, path=path, export=formats)
+                     mesh=mesh, wells=wells, units=units, path=path, export=formats, stratigraphy=column)
 
 
 def _table(document: dict, key: str) -> dict:

@@ -146,6 +146,8 @@ def mesh(model: Model, *, progress: Progress | None = None, isolate: bool = True
         fitted = [surface.fit_surface(spec, d, model=model, box=box, origin=origin, tol=tol)
                   for spec, d in zip(model.surfaces, data)]
         sides = surface.fault_blocks(model, [f.sheet for f in fitted], data)
+        column = surface.resolve_column(model, fitted, data, sides, box, origin=origin, tol=tol)
+        sides = column.sides
         sheets = [f.sheet for f in fitted] + surface.box_face_sheets(
             box.lower, box.upper, first_marker=len(fitted) + 1, length=model.mesh.refine_length)
     with timer.stage("intersect", f"intersecting {len(sheets)} surfaces pairwise"):
@@ -173,7 +175,8 @@ def mesh(model: Model, *, progress: Progress | None = None, isolate: bool = True
                                           assembled.plc, tol)
         checks += ["wells_are_mesh_edges"] if assembled.well_ids else []
     summary = build_summary(model, fitted, sheets, sides, network, assembled, tetra, regions, volumes, quality,
-                            checks, wells_report, timer.timings, tol, optimized=optimized)
+                            checks, wells_report, timer.timings, tol, optimized=optimized, column=column, data=data,
+                            origin=origin)
     summary["estimate"] = {**asdict(size), "elements": size.elements}
     return _result(tetra, regions, assembled, summary, origin, model.export)
 

@@ -29,6 +29,8 @@ __all__ = [
     "FACE_CONTACT",
     "FACE_CONTACT_AREA",
     "OPTIMIZED_VOLUME",
+    "COLUMN_FOOTPRINT",
+    "COLUMN_NOISE",
 ]
 
 #: Relative area (to the squared extent of a triangulated surface in its parameter plane) below which an input
@@ -65,6 +67,14 @@ FACE_CONTACT_AREA = 1.0
 #: rewrites its tetrahedra: they must tile the same region, so the sum changes by round-off only (~1e-15); a lost or
 #: moved surface triangle changes it by a tetrahedron's share, ~1e-5 at any practical refine length.
 OPTIMIZED_VOLUME = 1e-9
+#: How far (in a horizon's median data spacing) from its nearest data point a place still counts as covered by its
+#: data, when the stratigraphic column compares two horizons where both have data: beyond a few spacings the fit
+#: is interpolation across a gap, which is what the column may overrule.
+COLUMN_FOOTPRINT = 3.0
+#: How many times the two fits' data misfits (rms) a data point may lie on the wrong side of another horizon and
+#: still count as on it (noise at a pinch-out), for the column's checks; 0 misfit (exact fits) leaves the snap
+#: distance.
+COLUMN_NOISE = 3.0
 
 
 @dataclass(frozen=True)

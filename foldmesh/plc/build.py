@@ -111,6 +111,9 @@ def _keep_mesh_vertices(loops: list[Line], sheets) -> list[Line]:
 def check_horizon_crossings(lines: list[Line], sheets, sides: dict, box: Box, origin, tol: Tolerance) -> None:
     """Refuse two horizons that cross inside the domain (on the kept sides of their bounding faults).
 
+    A pair of which one ends against the other (``sides``, from the
+    stratigraphic column) meets along that line by design.
+
     Raises
     ------
     IntersectionError
@@ -118,6 +121,8 @@ def check_horizon_crossings(lines: list[Line], sheets, sides: dict, box: Box, or
     """
     for line in lines:
         a, b = (sheets[k] for k in line.pair)
+        if _ends_against(sides, *line.pair):
+            continue  # one ends against the other (the stratigraphic column): the line is where it ends
         if a.role == "horizon" and b.role == "horizon":
             inside = box.contains(line.points, tol=-tol.snap_distance)
             for k in line.pair:
@@ -127,3 +132,7 @@ def check_horizon_crossings(lines: list[Line], sheets, sides: dict, box: Box, or
                 raise IntersectionError(
                     f"horizons {a.name!r} and {b.name!r} cross inside the domain near {where.round(2).tolist()}; "
                     "where data is missing their extensions meet — add data there, or trim the domain box")
+
+
+def _ends_against(sides: dict, a: int, b: int) -> bool:
+    return any(j == b for j, _ in sides.get(a, [])) or any(j == a for j, _ in sides.get(b, []))

@@ -17,7 +17,7 @@ from foldmesh.plc.build import Network
 from foldmesh.surface import kept_side, triangulate
 from foldmesh.tol import Tolerance
 
-__all__ = ["surface_constraints", "conform_surfaces", "conform_sheet"]
+__all__ = ["surface_constraints", "conform_surfaces", "conform_sheet", "kept_against"]
 
 
 def conform_surfaces(sheets, network: Network, sides: dict, box: Box, *, min_angle: float,
@@ -46,9 +46,68 @@ def conform_surfaces(sheets, network: Network, sides: dict, box: Box, *, min_ang
         vertices, triangles = conform_sheet(sheet, k, network.lines, corners, min_angle=min_angle, tol=tol,
                                             points=network.wells.crossings.get(k), origin=origin)
         centroids = vertices[triangles].mean(axis=1)
-        keep = box.contains(centroids, tol=tol.snap_distance) & kept_side(centroids, sides.get(k, []), sheets)
+        faults = [(j, sign) for j, sign in sides.get(k, []) if sheets[j].role != "horizon"]
+        keep = box.contains(centroids, tol=tol.snap_distance) & kept_side(centroids, faults, sheets)
+        for j, sign in sides.get(k, []):
+            if sheets[j].role == "horizon":
+                keep &= kept_against(vertices, triangles, sheets[j], sign, _line_edges(network.lines, k, j),
+                                     tol=tol)
         pieces.append((vertices, triangles[keep], sheet.marker))
     return pieces
+
+
+def _line_edges(lines, a: int, b: int) -> list[np.ndarray]:
+    """The (n, 3) node chains of the lines where sheets ``a`` and ``b`` meet."""
+    return [np.vstack([line.points, line.points[:1]]) if line.closed else line.points
+            for line in lines if set(line.pair) == {a, b}]
+
+
+def kept_against(vertices: np.ndarray, triangles: np.ndarray, other, sign: float, chains, *,
+                 tol: Tolerance) -> np.ndarray:
+    """Which triangles of a surface that ends against the horizon ``other`` are kept: shape (t,) bool.
+
+    The surface's triangulation contains the lines where it meets ``other``
+    (``chains``, (n, 3) node chains) as edges.  They cut it into regions, and
+    each region is kept whole or dropped whole, by the side of ``other`` its
+    vertices lie on (area-weighted; ``sign`` is the kept side of
+    ``other.offset``).  Two horizons meet at a small angle, so a triangle's
+    centroid (off the smooth surface) can lie on the wrong side of the other
+    near the line; a whole region cannot.
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+    from scipy.spatial import cKDTree
+
+    if len(triangles) == 0:
+        return np.zeros(0, dtype=bool)
+    cut = set()
+    if chains:
+        nodes = np.vstack(chains)
+        dist, index = cKDTree(vertices).query(nodes)
+        index = np.where(dist <= tol.merge_distance, index, -1)
+        start = 0
+        for chain in chains:
+            ids = index[start:start + len(chain)]
+            start += len(chain)
+            pairs = np.column_stack([ids[:-1], ids[1:]])
+            pairs = np.sort(pairs[(pairs >= 0).all(axis=1)], axis=1)
+            cut.update(map(tuple, pairs.tolist()))
+    edges = np.sort(triangles[:, [[0, 1], [1, 2], [2, 0]]].reshape(-1, 2), axis=1)
+    owner = np.repeat(np.arange(len(triangles)), 3)
+    keys, inverse = np.unique(edges, axis=0, return_inverse=True)
+    inverse = inverse.ravel()
+    open_edge = np.array([tuple(e) not in cut for e in keys.tolist()]) if cut else np.ones(len(keys), bool)
+    order = np.argsort(inverse, kind="stable")
+    grouped, owners = inverse[order], owner[order]
+    same = (grouped[1:] == grouped[:-1]) & open_edge[grouped[1:]]
+    a, b = owners[:-1][same], owners[1:][same]
+    graph = coo_matrix((np.ones(len(a)), (a, b)), shape=(len(triangles),) * 2)
+    _, label = connected_components(graph, directed=False)
+    corner = vertices[triangles]
+    area = 0.5 * np.linalg.norm(np.cross(corner[:, 1] - corner[:, 0], corner[:, 2] - corner[:, 0]), axis=1)
+    side = other.offset(vertices) * sign
+    vote = np.bincount(label, area * side[triangles].mean(axis=1))
+    return vote[label] > 0
 
 
 def conform_sheet(sheet, index: int, lines, outline_corners: np.ndarray, *, min_angle: float, tol: Tolerance,

@@ -73,8 +73,9 @@ def surface_misfit(mesh: TetMesh, clouds: dict[int, np.ndarray], box: tuple | No
     Returns
     -------
     dict
-        Facet marker -> ``points``, ``inside``, ``rms``, ``p99``, ``max``, ``mean`` (m) and
-        ``histogram`` (bins shared by all surfaces), plus ``distances`` ((inside,) float, not for JSON).
+        Facet marker -> ``points``, ``inside``, ``rms``, ``p99``, ``max``, ``mean`` (m), ``where`` (the
+        input point farthest from its surface) and ``histogram`` (bins shared by all surfaces), plus
+        ``distances`` ((inside,) float, not for JSON).
     """
     center = 0.5 * (mesh.points.min(axis=0) + mesh.points.max(axis=0))
     out = {}
@@ -90,7 +91,7 @@ def surface_misfit(mesh: TetMesh, clouds: dict[int, np.ndarray], box: tuple | No
         d, _ = closest_on_triangles(mesh.points - center, faces, cloud[inside] - center)
         out[marker] = {"points": int(len(cloud)), "inside": int(inside.sum()), "rms": float(np.sqrt(np.mean(d * d))),
                        "mean": float(d.mean()), "p99": float(np.percentile(d, 99)), "max": float(d.max()),
-                       "distances": d}
+                       "where": cloud[inside][int(np.argmax(d))].tolist(), "distances": d}
     top = max([float(np.percentile(f["distances"], 99.5)) for f in out.values()] + [0.0])
     edges = np.linspace(0.0, top if top > 0 else 1.0, MISFIT_BINS + 1)
     for f in out.values():

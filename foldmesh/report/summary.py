@@ -7,6 +7,8 @@ the model as run).
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import numpy as np
 
 from foldmesh.boundary import points_in_loop
@@ -14,11 +16,11 @@ from foldmesh.model import Model, model_hash
 from foldmesh.plc.checks import triangle_areas
 from foldmesh.tol import EXTENDED_AREA
 
-__all__ = ["build_summary", "fit_report", "model_dict"]
+__all__ = ["build_summary", "fit_report", "model_dict", "column_report"]
 
 
 def build_summary(model: Model, fitted, sheets, sides: dict, network, assembled, tetra, regions, volumes, quality,
-                  checks, wells, timings, tol, optimized=None) -> dict:
+                  checks, wells, timings, tol, optimized=None, column=None, data=None, origin=(0.0, 0.0, 0.0)) -> dict:
     """The summary of one run (local coordinates), as written to summary.json.
 
     Parameters
@@ -45,18 +47,32 @@ def build_summary(model: Model, fitted, sheets, sides: dict, network, assembled,
     tol : Tolerance
     optimized : Optimized, optional
         The optimisation stage's result: ``quality.optimization`` and its warnings.
+    column : Column, optional
+        The stratigraphic column as applied (:func:`foldmesh.surface.resolve_column`): ``stratigraphy``.
+    data : list of PointCloud or TriSurface, optional
+        Each model surface's data (local coordinates): ``surfaces[k].misfit``, the distance of the data inside
+        the domain to the meshed surface.
+    origin : (3,) float
+        The local origin: places are reported in user coordinates.
     """
     from foldmesh import __version__
 
     points, faces, markers = tetra.points, regions.faces, regions.facet_markers
     areas = triangle_areas(points, faces)
+    origin = np.asarray(origin, dtype=float)
+    misfit = _mesh_misfit(points, faces, markers, sheets, data, model.domain.shifted(-origin)) if data else {}
     surfaces = []
     for k, sheet in enumerate(sheets):
         mine = markers == sheet.marker
         entry = {"name": sheet.name, "marker": sheet.marker, "role": sheet.role,
                  "triangles": int(mine.sum()), "area": float(areas[mine].sum())}
         if k < len(fitted):
-            entry.update(fit_report(fitted[k], points, faces[mine]))
+            entry.update(fit_report(fitted[k], points, faces[mine], origin=origin,
+                                    requested=model.surfaces[k].smoothing))
+            if sheet.marker in misfit:
+                m = misfit[sheet.marker]
+                entry["misfit"] = {key: m[key] for key in ("points", "inside", "rms", "p99", "max", "mean")}
+                entry["misfit"]["where"] = (np.asarray(m["where"]) + origin).tolist()
             entry["bounded_by"] = [sheets[j].name for j, _ in sides.get(k, [])]
             entry["finite"] = sheet.finite
             if sheet.finite:
@@ -81,7 +97,9 @@ def build_summary(model: Model, fitted, sheets, sides: dict, network, assembled,
         "quality": quality,
         "optimization": {"requested": model.mesh.optimize, "applied": optimized.method if optimized else "none"},
         "checks": checks,
-        "warnings": list(regions.warnings) + (list(optimized.warnings) if optimized else []),
+        "stratigraphy": column_report(model, column),
+        "warnings": (list(column.warnings) if column else []) + list(regions.warnings)
+                    + (list(optimized.warnings) if optimized else []),
         "timings_s": {k: round(v, 4) for k, v in timings.items()},
         "mesher_s": round(tetra.mesher_seconds, 4) if tetra.mesher_seconds is not None else None,
         "tolerance": {"scale": tol.scale, "merge": tol.merge_distance, "snap": tol.snap_distance},
@@ -89,8 +107,28 @@ def build_summary(model: Model, fitted, sheets, sides: dict, network, assembled,
     }
 
 
-def fit_report(fit, points, faces) -> dict:
-    """Per-surface facts of a FittedSurface: data, routing and how far it was extended beyond its data."""
+def _mesh_misfit(points, faces, markers, sheets, data, box) -> dict:
+    """Facet marker -> distance statistics of the surface's data inside the domain to its meshed triangles."""
+    from foldmesh.datatypes import PointCloud
+    from foldmesh.report.misfit import surface_misfit
+
+    clouds = {sheets[k].marker: (d.points if isinstance(d, PointCloud) else d.vertices) for k, d in enumerate(data)}
+    mesh = SimpleNamespace(points=points, faces=faces, facet_markers=markers)
+    return surface_misfit(mesh, clouds, list(box.lower) + list(box.upper))
+
+
+def column_report(model: Model, column) -> dict | None:
+    """``stratigraphy`` of summary.json: the column as applied and what it changed."""
+    if column is None:
+        return None
+    spec = model.stratigraphy
+    return {"order": list(column.order), "order_inferred": column.inferred,
+            "relations": {name: spec.relation(name) for name in column.order}, "on_crossing": spec.on_crossing,
+            "changes": [dict(c) for c in column.changes], "not_in_column": list(column.left_out)}
+
+
+def fit_report(fit, points, faces, *, origin=(0.0, 0.0, 0.0), requested=None) -> dict:
+    """Per-surface facts of a FittedSurface: data, routing, smoothing, data misfit of the fit and its extension."""
     sheet = fit.sheet
     tri = points[faces]
     centroid_uv = sheet.to_uv(tri.mean(axis=1))
@@ -110,6 +148,11 @@ def fit_report(fit, points, faces) -> dict:
     }
     if fit.loops:
         out["loops"] = list(fit.loops)
+    if fit.smoothing is not None:
+        out["smoothing"] = {"requested": requested, "used": fit.smoothing}
+    if fit.fit_misfit is not None:
+        out["fit_misfit"] = {"rms": fit.fit_misfit["rms"], "max": fit.fit_misfit["max"],
+                             "where": (np.asarray(fit.fit_misfit["where"]) + np.asarray(origin)).tolist()}
     return out
 
 
@@ -123,12 +166,15 @@ def model_dict(model: Model) -> dict:
         "mesh": {k: getattr(model.mesh, k) for k in model.mesh.__dataclass_fields__},
         "surfaces": [{"name": s.name, "role": s.role, "source": str(s.source) if s.source else None,
                       "refine_length": model.refine_length(s), "interpolation": s.interpolation,
-                      "boundary": s.boundary, "unfold": s.unfold,
+                      "boundary": s.boundary, "unfold": s.unfold, "smoothing": s.smoothing,
                       **({"depth_sigma": s.depth_sigma, "correlation_length": s.correlation_length}
                          if s.depth_sigma is not None else {})} for s in model.surfaces],
         "units": [{"name": u.name, "material_id": u.material_id, "seeds": [list(p) for p in u.seeds]}
                   for u in model.units],
         "export": list(model.export),
+        "stratigraphy": {"order": list(model.stratigraphy.order) if model.stratigraphy.order else None,
+                         "relations": dict(model.stratigraphy.relations),
+                         "on_crossing": model.stratigraphy.on_crossing},
         "realization": ({"seed": model.realization.seed, "index": model.realization.index}
                         if model.realization else None),
     }

@@ -161,8 +161,15 @@ def _fit_height_field(spec: SurfaceSpec, pts: np.ndarray, marker: int, length: f
     loop = routing.planar_loop(method, uv_m, frame.to_model(np.column_stack([uv_m, w_m])), spec.name)
     loops = () if spec.extend else (frame.to_model(np.column_stack([uv_m[loop], height(uv_m[loop])])),)
     sheet = Sheet(spec.name, marker, spec.role, frame, height, length, loops)
+    residual = np.abs(height(uv_m) - w_m)
+    worst = int(np.argmax(residual))
+    misfit = {"rms": float(np.sqrt(np.mean(residual**2))), "max": float(residual[worst]),
+              "where": frame.to_model(np.array([[*uv_m[worst], w_m[worst]]]))[0]}
+    if spec.smoothing == "auto":
+        log.info("surface %r: smoothing %.3g chosen by generalized cross-validation (data misfit rms %.3g, max %.3g)",
+                 spec.name, height.smoothing, misfit["rms"], misfit["max"])
     return FittedSurface(sheet, uv_m[loop], unfold.planarity(pts), len(pts), boundary.spacing(uv_m), method,
-                         dup["merged"], dup["max_spread"], route)
+                         dup["merged"], dup["max_spread"], route, smoothing=height.smoothing, fit_misfit=misfit)
 
 
 def fault_blocks(model: Model, sheets, data) -> dict[int, list[tuple[int, float]]]:

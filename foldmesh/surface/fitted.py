@@ -36,6 +36,13 @@ class FittedSurface:
         The routing decision and the numbers behind it, as reported.
     loops : tuple of int
         Vertex counts of a triangulated source's boundary loops.
+    smoothing : float or None
+        The thin-plate spline smoothing used (chosen by GCV for ``smoothing =
+        "auto"``); None where the lift is not a height field.
+    fit_misfit : dict or None
+        Misfit of the (merged) data to the fitted height field: ``rms``,
+        ``max`` (model units) and ``where`` (the worst point, local
+        coordinates); None where the lift is not a height field.
     """
 
     sheet: object
@@ -48,3 +55,5 @@ class FittedSurface:
     duplicate_spread: float = 0.0
     routing: dict | None = None
     loops: tuple[int, ...] = field(default_factory=tuple)
+    smoothing: float | None = None
+    fit_misfit: dict | None = None

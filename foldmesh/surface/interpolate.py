@@ -12,6 +12,7 @@ from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from foldmesh.errors import SurfaceError
+from foldmesh.surface.smoothing import choose_smoothing
 
 __all__ = ["HeightField", "fit_field", "fit_height", "merge_duplicates"]
 
@@ -79,6 +80,8 @@ class HeightField:
         Median nearest-neighbour distance of the data (model units).
     offset : (d,) float or None
         Mean of vector values, removed before the fit; None for heights.
+    smoothing : float
+        The thin-plate spline smoothing used (chosen by GCV for ``"auto"``).
     """
 
     method: str
@@ -89,6 +92,7 @@ class HeightField:
     _global: object
     _tree: cKDTree
     offset: np.ndarray | None = None
+    smoothing: float = 0.0
 
     def __call__(self, uv: np.ndarray) -> np.ndarray:
         """Values (m,) or (m, d) at (m, 2) parameter points."""
@@ -127,7 +131,7 @@ def fit_height(
     w: np.ndarray,
     *,
     method: Literal["tps", "idw"] = "tps",
-    smoothing: float = 0.0,
+    smoothing: float | str = 0.0,
     name: str = "surface",
 ) -> HeightField:
     """Fit a height field to scattered data.
@@ -141,9 +145,10 @@ def fit_height(
         Heights above the parameter plane.
     method : {"tps", "idw"}
         See :func:`fit_field`.
-    smoothing : float
+    smoothing : float or "auto"
         Thin-plate spline smoothing in coordinates scaled to the unit size of
-        the data; 0 interpolates exactly.
+        the data; 0 interpolates exactly, "auto" chooses by generalized
+        cross-validation (:func:`foldmesh.surface.smoothing.choose_smoothing`).
     name : str
         Surface name for messages.
     """
@@ -164,7 +169,7 @@ def fit_field(
     values: np.ndarray,
     *,
     method: Literal["tps", "idw"] = "tps",
-    smoothing: float = 0.0,
+    smoothing: float | str = 0.0,
     centre_values: bool = False,
     name: str = "surface",
 ) -> HeightField:
@@ -180,9 +185,10 @@ def fit_field(
         Thin-plate spline (global up to ``GLOBAL_LIMIT`` points, neighbour
         limited above, with a smooth global far field) or inverse distance
         weighting of the nearest ``IDW_NEIGHBORS`` points.
-    smoothing : float
+    smoothing : float or "auto"
         Thin-plate spline smoothing in coordinates scaled to the unit size of
-        the data; 0 interpolates exactly.
+        the data; 0 interpolates exactly; "auto" chooses it by generalized
+        cross-validation (0 for IDW, which does not smooth).
     centre_values : bool
         Remove the mean of the values before the fit (for coordinates, whose
         magnitude can be far larger than their range).
@@ -199,6 +205,10 @@ def fit_field(
     vn = (values if offset is None else values - offset) / scale
     tree = cKDTree(q)
     spacing = float(np.median(tree.query(q, k=2)[0][:, 1])) * scale
+    if isinstance(smoothing, str):
+        if smoothing != "auto":
+            raise SurfaceError(f"surface {name!r}: smoothing {smoothing!r} is neither a number >= 0 nor \"auto\"")
+        smoothing = choose_smoothing(q, vn)[0] if method == "tps" else 0.0
     if method == "idw":
         local, glob = _idw(q, vn, tree), None
     elif len(q) <= GLOBAL_LIMIT:
@@ -207,7 +217,7 @@ def fit_field(
         local = RBFInterpolator(q, vn, kernel="thin_plate_spline", smoothing=smoothing, neighbors=LOCAL_NEIGHBORS)
         qt, vt = _thin(q, vn, GLOBAL_LIMIT // 2)
         glob = RBFInterpolator(qt, vt, kernel="thin_plate_spline", smoothing=max(smoothing, 1e-6))
-    return HeightField(method, center, scale, spacing, local, glob, tree, offset)
+    return HeightField(method, center, scale, spacing, local, glob, tree, offset, float(smoothing))
 
 
 def _check_method(method: str, name: str) -> None:
