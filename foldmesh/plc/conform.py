@@ -51,7 +51,7 @@ def conform_surfaces(sheets, network: Network, sides: dict, box: Box, *, min_ang
         for j, sign in sides.get(k, []):
             if sheets[j].role == "horizon":
                 keep &= kept_against(vertices, triangles, sheets[j], sign, _line_edges(network.lines, k, j),
-                                     tol=tol)
+                                     within=keep, tol=tol)
         pieces.append((vertices, triangles[keep], sheet.marker))
     return pieces
 
@@ -62,7 +62,7 @@ def _line_edges(lines, a: int, b: int) -> list[np.ndarray]:
             for line in lines if set(line.pair) == {a, b}]
 
 
-def kept_against(vertices: np.ndarray, triangles: np.ndarray, other, sign: float, chains, *,
+def kept_against(vertices: np.ndarray, triangles: np.ndarray, other, sign: float, chains, *, within=None,
                  tol: Tolerance) -> np.ndarray:
     """Which triangles of a surface that ends against the horizon ``other`` are kept: shape (t,) bool.
 
@@ -72,7 +72,9 @@ def kept_against(vertices: np.ndarray, triangles: np.ndarray, other, sign: float
     vertices lie on (area-weighted; ``sign`` is the kept side of
     ``other.offset``).  Two horizons meet at a small angle, so a triangle's
     centroid (off the smooth surface) can lie on the wrong side of the other
-    near the line; a whole region cannot.
+    near the line; a whole region cannot.  Regions are taken among the
+    triangles ``within`` ((t,) bool, those inside the domain): the lines end
+    a little past the walls, the triangulation reaches farther.
     """
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
@@ -99,7 +101,8 @@ def kept_against(vertices: np.ndarray, triangles: np.ndarray, other, sign: float
     open_edge = np.array([tuple(e) not in cut for e in keys.tolist()]) if cut else np.ones(len(keys), bool)
     order = np.argsort(inverse, kind="stable")
     grouped, owners = inverse[order], owner[order]
-    same = (grouped[1:] == grouped[:-1]) & open_edge[grouped[1:]]
+    inner = np.ones(len(triangles), dtype=bool) if within is None else np.asarray(within, dtype=bool)
+    same = (grouped[1:] == grouped[:-1]) & open_edge[grouped[1:]] & inner[owners[1:]] & inner[owners[:-1]]
     a, b = owners[:-1][same], owners[1:][same]
     graph = coo_matrix((np.ones(len(a)), (a, b)), shape=(len(triangles),) * 2)
     _, label = connected_components(graph, directed=False)
