@@ -186,8 +186,7 @@ def test_a_file_system_error_is_a_user_error_not_a_bug(monkeypatch, tmp_path, ca
     assert not list(tmp_path.glob("foldmesh-traceback-*"))
 
 
-@pytest.mark.slow
-def test_horizons_crossing_in_a_data_gap_are_named(tmp_path, capsys):
+def _crossing_model(tmp_path, column: str = ""):
     rng = np.random.default_rng(3)
     west = rng.random((300, 2)) * [1000, 1500]
     east = rng.random((300, 2)) * [1000, 1500] + [1000, 0]
@@ -205,9 +204,29 @@ source = "a.xyz"
 [[surface]]
 name = "flat"
 source = "b.xyz"
-""")
+{column}""")
+    return model
+
+
+@pytest.mark.slow
+def test_horizons_crossing_in_a_data_gap_are_named_when_crossings_are_refused(tmp_path, capsys):
+    model = _crossing_model(tmp_path, '[stratigraphy]\non_crossing = "error"\n')
     line = _run_bad(tmp_path, capsys, model, "cross inside the domain")
     assert "'steep'" in line and "'flat'" in line
+
+
+@pytest.mark.slow
+def test_horizons_crossing_in_a_data_gap_are_resolved_by_default_with_a_warning(tmp_path, capsys):
+    model = _crossing_model(tmp_path)
+    assert main(["mesh", str(model), "-o", str(tmp_path / "out"), "-q"]) == 0
+    err = capsys.readouterr().err
+    # The flat horizon's data lie where the steep one's extension rises above it: the steep one ends below it.
+    assert "horizons 'steep' and 'flat' would cross inside the domain" in err and "m²" in err
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert summary["stratigraphy"]["order"] == ["flat", "steep"]
+    (change,) = summary["stratigraphy"]["changes"]
+    assert (change["horizon"], change["against"]) == ("steep", "flat")
+    assert change["extent"][0][0] == pytest.approx(1250.0, abs=100.0)  # they cross at x = 1250
 
 
 @pytest.fixture(scope="module")

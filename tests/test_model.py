@@ -85,6 +85,18 @@ def test_defaults_and_overrides(base):
         (_doc(unit=[{"name": "u", "material_id": 1, "seed": [5, 5, 5]}]), "lies outside the domain box"),
         (_doc(unit=[{"name": "u", "material_id": 1}, {"name": "v", "material_id": 1}]), r"material_id \[1\]"),
         (_doc(surface={"name": "a"}), "array of tables"),
+        (_doc(stratigraphy={"order": ["a", "b"]}), r"\[stratigraphy\] order names 'b', which is not a horizon of "
+                                                  r"the model; the horizons: \['a'\]"),
+        (_doc(stratigraphy={"order": ["a", "a"]}), r"\[stratigraphy\] order = \['a', 'a'\]: 'a' is listed twice"),
+        (_doc(stratigraphy={"relations": {"a": "unconformable"}}),
+         r"relations.a = 'unconformable': must be one of \['conformable', 'erode', 'onlap'\]"),
+        (_doc(stratigraphy={"relations": {"z": "erode"}}), "relations names 'z', which is not a horizon"),
+        (_doc(stratigraphy={"on_crossing": "ignore"}), r"on_crossing = 'ignore': must be one of \['resolve', 'error'\]"),
+        (_doc(stratigraphy={"top": ["a"]}), r"\[stratigraphy\] has unknown key\(s\) \['top'\]"),
+        (_doc(surface=[{"name": "a", "source": "a.xyz"}, {"name": "b", "source": "a.xyz"}],
+              stratigraphy={"order": ["b"]}), r"order = \['b'\] leaves out the horizon\(s\) \['a'\]"),
+        (_doc(surface=[{"name": "a", "source": "a.xyz", "smoothing": "gcv"}]),
+         r"smoothing = 'gcv': must be a finite number >= 0 \(0 interpolates exactly\) or \"auto\""),
     ],
 )
 def test_bad_documents_name_the_problem(base, doc, match):
@@ -415,3 +427,16 @@ def test_a_realization_moves_each_uncertain_surface_vertically_by_its_own_field(
         assert 5.0 < np.std(moved[:, 2] - plain[:, 2]) < 60.0
     unchanged = load_surface(certain, origin=np.zeros(3), tol=tol, realization=Realization(1, 4)).points
     np.testing.assert_array_equal(unchanged, load_surface(certain, origin=np.zeros(3), tol=tol).points)
+
+
+def test_the_stratigraphy_table_and_auto_smoothing_are_read(base):
+    doc = _doc(surface=[{"name": "a", "source": "a.xyz", "smoothing": "auto"},
+                        {"name": "F", "source": "a.xyz", "role": "fault"}, {"name": "b", "source": "a.xyz"}],
+               stratigraphy={"order": ["b", "a"], "relations": {"b": "erode"}, "on_crossing": "error"})
+    model = model_from_dict(doc, base=base)
+    assert model.surfaces[0].smoothing == "auto"
+    column = model.stratigraphy
+    assert column.order == ("b", "a") and column.on_crossing == "error"
+    assert column.relation("b") == "erode" and column.relation("a") == "conformable"
+    default = model_from_dict(_doc(), base=base).stratigraphy
+    assert default.order is None and default.relations == {} and default.on_crossing == "resolve"

@@ -132,3 +132,12 @@ def test_an_onlap_has_the_analytic_unit_volumes_declared_or_resolved(relations):
     ids = {m["name"]: m["material_id"] for m in result.materials}
     fill = result.points[result.tets[result.material_ids == ids["fill"]]].mean(axis=1)
     assert fill[:, 0].max() < 2700.0  # Y meets O between x = 2400 and 2600 (O undulates by 20 m along y)
+
+
+def test_auto_smoothing_of_noise_free_data_gives_the_same_mesh_as_interpolation(gap):
+    _, _, result = gap
+    model, _ = gap_model(smoothing="auto")
+    auto = mesh(model)
+    np.testing.assert_array_equal(auto.tets, result.tets)
+    np.testing.assert_allclose(auto.points, result.points, atol=1e-6 * model.domain.diagonal)
+    assert [s["smoothing"] for s in auto.summary["surfaces"][:2]] == [{"requested": "auto", "used": 0.0}] * 2
