@@ -17,7 +17,7 @@ from foldmesh.report.plots import material_colors, misfit_histograms, quality_hi
 from foldmesh.report.render import VIEWS, render_all_views
 
 __all__ = ["quality_section", "histogram_section", "views_section", "render_all", "colors_of", "legend_items",
-           "misfit_section", "bounds_section", "interactive_section", "UNIT_NOTE"]
+           "misfit_section", "fit_section", "bounds_section", "interactive_section", "UNIT_NOTE"]
 
 UNIT_NOTE = "Lengths are in model units, metres (m); areas in m², volumes in m³, angles in degrees (°); "
 UNIT_NOTE += "(–) marks a dimensionless ratio."
@@ -115,6 +115,34 @@ def misfit_section(misfits: dict[str, dict[int, dict]], names: dict[int, str], c
     if missing:
         note += " Not shown: " + "; ".join(f"{n} ({why})" for n, why in missing.items()) + "."
     return html.section("Data misfit", *parts, note=note)
+
+
+def fit_section(summary: dict) -> str:
+    """How each surface was fitted (smoothing, misfit to the fit and to the mesh) and what the column changed."""
+    rows = []
+    for s in summary.get("surfaces", []):
+        if "smoothing" not in s and "misfit" not in s:
+            continue
+        smoothing, fit, mesh = s.get("smoothing", {}), s.get("fit_misfit", {}), s.get("misfit", {})
+        rows.append([s["name"], str(smoothing.get("requested", "")), smoothing.get("used", ""), fit.get("rms", ""),
+                     fit.get("max", ""), mesh.get("rms", ""), mesh.get("p99", ""), mesh.get("max", ""),
+                     str(mesh.get("where", ""))])
+    header = ["surface", "smoothing asked", "smoothing used", "fit rms (m)", "fit max (m)", "mesh rms (m)",
+              "mesh p99 (m)", "mesh max (m)", "worst point (x, y, z, m)"]
+    parts = [html.table(header, rows, caption="Fit of each surface: smoothing (\"auto\": chosen by generalized "
+                                              "cross-validation), the data's misfit to the fitted spline, and their "
+                                              "distance to the meshed surface (summary.json)")]
+    column = summary.get("stratigraphy") or {}
+    changes = [[c["horizon"], c["against"], c["relation"], c["area"], c["percent"], str(c.get("where"))]
+               for c in column.get("changes", [])]
+    if changes:
+        parts.append(html.table(["horizon", "ends against", "relation", "area cut away (m²)", "of the horizon (%)",
+                                 "centre (x, y, z, m)"], changes,
+                                caption="Stratigraphic column: where a horizon now ends against another"))
+    order = " > ".join(column.get("order", []))
+    note = (f"Stratigraphic order, youngest first ({'inferred from the data' if column.get('order_inferred') else 'given'}"
+            f"): {order}." if order else "No horizon in a stratigraphic column.")
+    return html.section("Fits and stratigraphic column", *parts, note=note)
 
 
 def bounds_section(bounds: dict[str, list[dict]]) -> str:

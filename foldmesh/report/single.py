@@ -26,7 +26,8 @@ from foldmesh.report.facts import mesh_facts, quality_arrays
 from foldmesh.report.interactive import scene_figure, scene_html
 from foldmesh.report.misfit import read_clouds, surface_misfit
 from foldmesh.report.sections import (UNIT_NOTE, bounds_section, colors_of, histogram_section, interactive_section,
-                                      misfit_section, quality_section, render_all, views_section)
+                                      misfit_section, fit_section, quality_section, render_all,
+                                      views_section)
 
 __all__ = ["MeshFolder", "read_mesh_folder", "write_report", "interactive_views"]
 
@@ -168,6 +169,7 @@ def _page(facts: dict, summary: dict, views: dict, found: MeshFolder, misfit: di
                                              "area (m²)"], surfs,
                                             caption="Surfaces: marked faces of the mesh per model surface")),
         misfit_section({"mesh": misfit}, found.surface_names, surf_colors, missing),
+        fit_section(summary),
         bounds_section({"mesh": bounds}),
         quality_section({"mesh": facts}),
         histogram_section({"mesh": facts}),

@@ -10,8 +10,10 @@ With ``Q`` an orthonormal basis of the null space of ``P'`` and
 is ``sum lam / (e + lam)``, so the generalized cross-validation score
 ``GCV(lam) = n |r|**2 / tr(I - A)**2`` (Craven & Wahba 1979) costs one
 eigendecomposition for every ``lam`` at once.  Noise-free data of a smooth
-surface give their smallest score as ``lam -> 0``: the choice is then exactly 0
-(interpolation), so ``"auto"`` is the same as ``smoothing = 0`` on such data.
+surface give their smallest score as ``lam -> 0``, and the data of a plane fit
+equally well at any ``lam`` (an estimated noise below :data:`NOISE_FLOOR`): the
+choice is then exactly 0 (interpolation), so ``"auto"`` is the same as
+``smoothing = 0`` on such data.
 Clouds above :data:`GCV_POINTS` choose on a spatially even subset and scale the
 choice to the full cloud (the data term grows with the number of points, the
 bending energy does not).
@@ -32,6 +34,10 @@ CANDIDATES = np.logspace(-10, 1, 89)
 #: A choice whose GCV score is within this relative margin of the score as lam -> 0 is no better than
 #: interpolating: the data are taken as exact and the smoothing is 0.
 NO_GAIN = 0.02
+#: Estimated noise (relative to the size of the data) below which the data are exact: ten times the grid that
+#: clouds are snapped to when read (:attr:`foldmesh.tol.Tolerance.data_grid`, 1e-6 of the model), whose rounding
+#: GCV would otherwise smooth away on a plane, where every smoothing fits equally well.
+NOISE_FLOOR = 1e-5
 
 
 def choose_smoothing(q: np.ndarray, w: np.ndarray, *, seed: int = 0) -> tuple[float, dict]:
@@ -78,7 +84,7 @@ def choose_smoothing(q: np.ndarray, w: np.ndarray, *, seed: int = 0) -> tuple[fl
     best = int(np.argmin(score))
     info = {"method": "gcv", "points_used": int(m),
             "noise": float(np.sqrt(residual[best] / trace[best] / w.shape[1]))}
-    if not score[best] < (1.0 - NO_GAIN) * limit:
+    if not score[best] < (1.0 - NO_GAIN) * limit or info["noise"] < NOISE_FLOOR:
         info["noise"] = 0.0
         return 0.0, info
     return float(CANDIDATES[best] * n / m), info
