@@ -528,7 +528,7 @@ class Stratigraphy:
         from the data (which horizon lies above which where both have data),
         written to summary.json.
     relations : dict
-        Horizon name -> ``"conformable"`` (default), ``"erode"`` (an
+        (Stored as a tuple of ``(name, relation)`` pairs.)  Horizon name -> ``"conformable"`` (default), ``"erode"`` (an
         unconformity: every older horizon's part above it is cut away) or
         ``"onlap"`` (it ends against the older horizons it meets).
     on_crossing : {"resolve", "error"}
@@ -539,7 +539,7 @@ class Stratigraphy:
     """
 
     order: tuple[str, ...] | None = None
-    relations: dict = field(default_factory=dict)
+    relations: dict | tuple = ()
     on_crossing: OnCrossing = "resolve"
 
     def __post_init__(self) -> None:
@@ -551,21 +551,24 @@ class Stratigraphy:
                 raise ModelError(f"{label} order = {list(order)}: {seen[0]!r} is listed twice; list every horizon "
                                  "once, youngest first")
         relations = self.relations
+        if isinstance(relations, tuple) and all(isinstance(p, tuple) and len(p) == 2 for p in relations):
+            relations = dict(relations)  # as stored (replace() validates again)
         if not isinstance(relations, dict) or not all(isinstance(k, str) for k in relations):
             raise _fail(label, "relations", relations, 'must be a table of horizon name = "conformable" | "erode" | '
                         '"onlap"')
-        relations = {k: _choice(label, f"relations.{k}", v, RELATIONS) for k, v in relations.items()}
+        # Stored as (name, relation) pairs: the model stays hashable.
+        relations = tuple((k, _choice(label, f"relations.{k}", v, RELATIONS)) for k, v in relations.items())
         _set(self, order=order, relations=relations,
              on_crossing=_choice(label, "on_crossing", self.on_crossing, ON_CROSSING))
 
     def relation(self, name: str) -> str:
         """How horizon ``name`` meets the older horizons."""
-        return self.relations.get(name, "conformable")
+        return dict(self.relations).get(name, "conformable")
 
     def check(self, surfaces: tuple["SurfaceSpec", ...]) -> None:
         """Refuse a column naming a surface that is not a horizon of the model, or leaving one out."""
         horizons = [s.name for s in surfaces if s.role == "horizon"]
-        named = [("order", n) for n in self.order or ()] + [("relations", n) for n in self.relations]
+        named = [("order", n) for n in self.order or ()] + [("relations", n) for n, _ in self.relations]
         for key, name in named:
             if name not in horizons:
                 raise ModelError(f"[stratigraphy] {key} names {name!r}, which is not a horizon of the model; the "

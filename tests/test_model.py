@@ -439,4 +439,5 @@ def test_the_stratigraphy_table_and_auto_smoothing_are_read(base):
     assert column.order == ("b", "a") and column.on_crossing == "error"
     assert column.relation("b") == "erode" and column.relation("a") == "conformable"
     default = model_from_dict(_doc(), base=base).stratigraphy
-    assert default.order is None and default.relations == {} and default.on_crossing == "resolve"
+    assert default.order is None and default.relations == () and default.on_crossing == "resolve"
+    assert hash(column) == hash(replace(column))  # a model read from a file stays hashable

@@ -173,7 +173,7 @@ def model_dict(model: Model) -> dict:
                   for u in model.units],
         "export": list(model.export),
         "stratigraphy": {"order": list(model.stratigraphy.order) if model.stratigraphy.order else None,
-                         "relations": dict(model.stratigraphy.relations),
+                         "relations": dict(model.stratigraphy.relations),  # stored as pairs
                          "on_crossing": model.stratigraphy.on_crossing},
         "realization": ({"seed": model.realization.seed, "index": model.realization.index}
                         if model.realization else None),
