@@ -127,7 +127,8 @@ def fit_section(summary: dict) -> str:
         rows.append([s["name"], str(smoothing.get("requested", "")), smoothing.get("used", ""), fit.get("rms", ""),
                      fit.get("max", ""), mesh.get("rms", ""), mesh.get("p99", ""), mesh.get("max", ""),
                      str(mesh.get("where", ""))])
-    header = ["surface", "smoothing asked", "smoothing used", "fit rms (m)", "fit max (m)", "mesh rms (m)",
+    header = ["surface", "smoothing asked (number or auto)", "smoothing used (unit-scaled data)", "fit rms (m)",
+              "fit max (m)", "mesh rms (m)",
               "mesh p99 (m)", "mesh max (m)", "worst point (x, y, z, m)"]
     parts = [html.table(header, rows, caption="Fit of each surface: smoothing (\"auto\": chosen by generalized "
                                               "cross-validation), the data's misfit to the fitted spline, and their "
