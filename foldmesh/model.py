@@ -531,6 +531,11 @@ class Stratigraphy:
         (Stored as a tuple of ``(name, relation)`` pairs.)  Horizon name -> ``"conformable"`` (default), ``"erode"`` (an
         unconformity: every older horizon's part above it is cut away) or
         ``"onlap"`` (it ends against the older horizons it meets).
+    min_thickness : float
+        Where conformable horizons would come closer than this (model units)
+        or cross, the one whose data do not constrain the place is moved
+        smoothly away from the other; where its data are too close for that,
+        the two touch.  0 (default): they touch wherever they would cross.
     on_crossing : {"resolve", "error"}
         Where two conformable horizons' fits cross inside the domain (a data
         gap, an extension): "resolve" makes one end against the other (the
@@ -541,6 +546,7 @@ class Stratigraphy:
     order: tuple[str, ...] | None = None
     relations: dict | tuple = ()
     on_crossing: OnCrossing = "resolve"
+    min_thickness: float = 0.0
 
     def __post_init__(self) -> None:
         label = "[stratigraphy]"
@@ -558,7 +564,11 @@ class Stratigraphy:
                         '"onlap"')
         # Stored as (name, relation) pairs: the model stays hashable.
         relations = tuple((k, _choice(label, f"relations.{k}", v, RELATIONS)) for k, v in relations.items())
-        _set(self, order=order, relations=relations,
+        thickness = _number(label, "min_thickness", self.min_thickness)
+        if not (np.isfinite(thickness) and thickness >= 0):
+            raise _fail(label, "min_thickness", self.min_thickness, "must be a finite length >= 0 (model units; 0: "
+                        "horizons touch where they would cross)")
+        _set(self, order=order, relations=relations, min_thickness=thickness,
              on_crossing=_choice(label, "on_crossing", self.on_crossing, ON_CROSSING))
 
     def relation(self, name: str) -> str:

@@ -147,7 +147,7 @@ def mesh(model: Model, *, progress: Progress | None = None, isolate: bool = True
                   for spec, d in zip(model.surfaces, data)]
         sides = surface.fault_blocks(model, [f.sheet for f in fitted], data)
         column = surface.resolve_column(model, fitted, data, sides, box, origin=origin, tol=tol)
-        sides = column.sides
+        fitted, sides = list(column.fitted), column.sides
         sheets = [f.sheet for f in fitted] + surface.box_face_sheets(
             box.lower, box.upper, first_marker=len(fitted) + 1, length=model.mesh.refine_length)
     with timer.stage("intersect", f"intersecting {len(sheets)} surfaces pairwise"):

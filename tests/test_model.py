@@ -92,6 +92,7 @@ def test_defaults_and_overrides(base):
          r"relations.a = 'unconformable': must be one of \['conformable', 'erode', 'onlap'\]"),
         (_doc(stratigraphy={"relations": {"z": "erode"}}), "relations names 'z', which is not a horizon"),
         (_doc(stratigraphy={"on_crossing": "ignore"}), r"on_crossing = 'ignore': must be one of \['resolve', 'error'\]"),
+        (_doc(stratigraphy={"min_thickness": -1.0}), r"min_thickness = -1.0: must be a finite length >= 0"),
         (_doc(stratigraphy={"top": ["a"]}), r"\[stratigraphy\] has unknown key\(s\) \['top'\]"),
         (_doc(surface=[{"name": "a", "source": "a.xyz"}, {"name": "b", "source": "a.xyz"}],
               stratigraphy={"order": ["b"]}), r"order = \['b'\] leaves out the horizon\(s\) \['a'\]"),

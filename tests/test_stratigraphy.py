@@ -141,3 +141,26 @@ def test_auto_smoothing_of_noise_free_data_gives_the_same_mesh_as_interpolation(
     np.testing.assert_array_equal(auto.tets, result.tets)
     np.testing.assert_allclose(auto.points, result.points, atol=1e-6 * model.domain.diagonal)
     assert [s["smoothing"] for s in auto.summary["surfaces"][:2]] == [{"requested": "auto", "used": 0.0}] * 2
+
+
+def test_min_thickness_moves_the_unconstrained_horizon_off_the_other_and_leaves_the_data(gap):
+    from foldmesh.geometry.proximity import closest_on_triangles
+
+    _, truth, touching = gap
+    model, _ = gap_model(stratigraphy=Stratigraphy(min_thickness=10.0))
+    result = mesh(model)
+    (change,) = result.summary["stratigraphy"]["changes"]
+    assert change["horizon"] == "Y" and change["action"].startswith("moved up by at most")
+    assert 0 < change["moved"] < 20.0
+    assert _volumes(result) == pytest.approx(truth.volumes, rel=VOLUME_TOL)
+    # In the hole the two meshed horizons stay at least min_thickness apart (no contact, so no pinch-out).
+    y = result.points[np.unique(result.faces[result.facet_markers == 1])]
+    y = y[np.hypot(y[:, 0] - 2000.0, y[:, 1] - 2000.0) < 500.0]
+    centre = result.points.mean(axis=0)
+    gap_m, _ = closest_on_triangles(result.points - centre, result.faces[result.facet_markers == 2], y - centre)
+    assert gap_m.min() > 10.0 * 0.95
+    # The data do not move: their distance to the meshed surface stays the triangulation's (Y is moved by up to
+    # 12 m in the hole, the triangles near its data bend a little more; O is not moved, only retriangulated).
+    moved, still = result.summary["surfaces"][:2]
+    assert moved["misfit"]["max"] < 0.5 and moved["fit_misfit"]["max"] < 1e-6 * model.domain.diagonal
+    assert still["misfit"]["rms"] == pytest.approx(touching.summary["surfaces"][1]["misfit"]["rms"], abs=0.1)

@@ -27,7 +27,7 @@ keep the crossing check.  "Up" on a sheet is the side its normal's z points to.
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -78,6 +78,9 @@ class Column:
     left_out : tuple of str
         Horizons that are not height fields (folded, triangulated, finite):
         they keep the crossing check.
+    fitted : tuple of FittedSurface
+        The model's surfaces after the column: those moved apart by
+        ``min_thickness`` carry their moved sheet.
     """
 
     order: tuple[str, ...]
@@ -86,9 +89,10 @@ class Column:
     changes: tuple[dict, ...] = ()
     warnings: tuple[str, ...] = ()
     left_out: tuple[str, ...] = field(default_factory=tuple)
+    fitted: tuple = ()
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(eq=False)
 class _Horizon:
     index: int
     sheet: Sheet
@@ -132,7 +136,7 @@ def resolve_column(model: Model, fitted, data, sides: dict, box: Box, *, origin,
     given = column.order is not None
     order = [n for n in column.order if n in names] if given else _infer_order(horizons, sheets, tol)
     ranked = sorted(horizons, key=lambda h: order.index(sheets[h.index].name))
-    context = _Context(sheets, sides, box, np.asarray(origin, dtype=float), tol)
+    context = _Context(list(sheets), sides, box, np.asarray(origin, dtype=float), tol)
     if given:
         _check_order(ranked, context)
     changes, warnings = [], []
@@ -148,13 +152,15 @@ def resolve_column(model: Model, fitted, data, sides: dict, box: Box, *, origin,
         for i, young in enumerate(ranked):
             for old in ranked[i + 1:]:
                 if column.relation(sheets[young.index].name) == "conformable" and not context.bound(young, old):
-                    change = _resolve_crossing(young, old, context)
+                    change = _resolve_crossing(young, old, context, column.min_thickness)
                     if change:
                         changes.append(change)
                         warnings.append(_warning(change))
     for message in warnings:
         log.warning("%s", message)
-    return Column(tuple(order), not given, context.sides, tuple(changes), tuple(warnings), tuple(left_out))
+    fitted = tuple(replace(f, sheet=context.sheets[k]) if context.sheets[k] is not f.sheet else f
+                   for k, f in enumerate(fitted))
+    return Column(tuple(order), not given, context.sides, tuple(changes), tuple(warnings), tuple(left_out), fitted)
 
 
 def _horizons(model: Model, fitted, data, sides: dict, box: Box) -> tuple[list[_Horizon], list[str]]:
@@ -279,9 +285,14 @@ def _end_against(h: _Horizon, other: _Horizon, sign: float, relation: str, conte
              "reason": f"{relation}: {context.name(h)!r} ends against {context.name(other)!r}", **cut}]
 
 
-def _resolve_crossing(young: _Horizon, old: _Horizon, context: _Context) -> dict | None:
-    """Where two conformable horizons' fits cross inside the domain, one ends against the other (or None)."""
-    cut = _cut_area(young, old, +1.0, context)
+def _resolve_crossing(young: _Horizon, old: _Horizon, context: _Context, thickness: float = 0.0) -> dict | None:
+    """Where two conformable horizons' fits cross inside the domain, one ends against the other (or None).
+
+    With ``thickness`` > 0, where they would come closer than it, the one whose data do not constrain the place
+    is first moved away from the other (:func:`foldmesh.surface.thickness.push_apart`); where they still cross,
+    it ends against the other.
+    """
+    cut = _cut_area(young, old, +1.0, context, clearance=thickness)
     if cut["area"] <= 0:
         return None
     young_wrong = _wrong_side(young, old, +1.0, context)
@@ -292,20 +303,37 @@ def _resolve_crossing(young: _Horizon, old: _Horizon, context: _Context) -> dict
             f"and the data of both constrain the crossing ({len(young_wrong)} points of {context.name(young)!r} "
             f"below {context.name(old)!r}, {len(old_wrong)} of {context.name(old)!r} above {context.name(young)!r}): "
             "no stratigraphic order resolves it; check the picks there, or make one of them erode the other")
-    if _constrained(young, young_wrong):
-        # The younger's data hold it down there: the older's extension is what is wrong, it ends below.
-        cut = _cut_area(old, young, -1.0, context)
-        context.sides.setdefault(old.index, []).append((young.index, -young.up))
-        h, other = old, young
-    else:
-        context.sides.setdefault(young.index, []).append((old.index, old.up))
-        h, other = young, old
+    # Where the younger's data hold it down, the older's extension is what is wrong: it moves or ends below.
+    h, other, up = (old, young, -1.0) if _constrained(young, young_wrong) else (young, old, 1.0)
+    cut = _cut_area(h, other, up, context, clearance=thickness)
+    moved = _push(h, other, up, thickness, context) if thickness > 0 else 0.0
+    action = f"moved {'up' if up > 0 else 'down'} by at most {moved:.3g}" if moved else ""
+    if _cut_area(h, other, up, context)["area"] > 0:
+        context.sides.setdefault(h.index, []).append((other.index, other.up * up))
+        action = (action + ", then " if action else "") + f"ends against {context.name(other)!r}"
     return {"horizon": context.name(h), "against": context.name(other), "relation": "conformable",
-            "reason": f"crossing resolved: {context.name(young)!r} is younger than {context.name(old)!r}", **cut}
+            "reason": f"crossing resolved: {context.name(young)!r} is younger than {context.name(old)!r}",
+            "action": action, "moved": moved, **cut}
 
 
-def _cut_area(h: _Horizon, other: _Horizon, up: float, context: _Context) -> dict:
-    """How much of ``h`` inside the domain lies on the wrong side of ``other`` (below it for ``up`` +1, above for -1)."""
+def _push(h: _Horizon, other: _Horizon, up: float, thickness: float, context: _Context) -> float:
+    """Move ``h`` away from ``other`` (up for +1) to keep ``thickness`` where its data allow; the largest move."""
+    from foldmesh.surface.thickness import push_apart
+
+    reach = max(s.length for s in context.sheets)
+    pushed, moved = push_apart(h.sheet, other.sheet, away=up, thickness=thickness, spacing=h.spacing,
+                               corners=context.box.grown(reach).corners,
+                               height_above=lambda points: _height_above(other, points))
+    h.sheet = pushed
+    context.sheets[h.index] = pushed
+    return moved
+
+
+def _cut_area(h: _Horizon, other: _Horizon, up: float, context: _Context, *, clearance: float = 0.0) -> dict:
+    """How much of ``h`` inside the domain lies on the wrong side of ``other`` (below it for ``up`` +1, above for -1).
+
+    With ``clearance``: closer than that to ``other``, or on its wrong side.
+    """
     sheet = h.sheet
     vertices, triangles = sheet.working_mesh(context.box.corners, 0.5 * sheet.length)
     centroids = vertices[triangles].mean(axis=1)
@@ -313,7 +341,7 @@ def _cut_area(h: _Horizon, other: _Horizon, up: float, context: _Context) -> dic
     triangles = triangles[inside]
     corner = vertices[triangles]
     areas = 0.5 * np.linalg.norm(np.cross(corner[:, 1] - corner[:, 0], corner[:, 2] - corner[:, 0]), axis=1)
-    wrong = _height_above(other, vertices) * up < -context.tol.snap_distance
+    wrong = _height_above(other, vertices) * up < (clearance if clearance > 0 else -context.tol.snap_distance)
     share = wrong[triangles].mean(axis=1)
     cut = areas * share
     area = float(cut.sum())
@@ -328,8 +356,11 @@ def _cut_area(h: _Horizon, other: _Horizon, up: float, context: _Context) -> dic
 
 
 def _warning(change: dict) -> str:
-    return (f"horizons {change['horizon']!r} and {change['against']!r} would cross inside the domain over "
+    closer = " come closer than min_thickness or" if change["moved"] or "moved" in change["action"] else ""
+    what = (f"it now ends against {change['against']!r} there (the unit between them pinches out)"
+            if change["action"].startswith("ends") else f"{change['horizon']!r} {change['action']} there")
+    return (f"horizons {change['horizon']!r} and {change['against']!r} would{closer} cross inside the domain over "
             f"{change['area']:.4g} m² ({change['percent']:.2f} % of {change['horizon']!r}) near {change['where']} "
             f"(x, y from {change['extent'][0]} to {change['extent'][1]}), where data do not constrain "
-            f"{change['horizon']!r}: it now ends against {change['against']!r} there (the unit between them pinches "
-            'out); set [stratigraphy] on_crossing = "error" to refuse such crossings instead')
+            f"{change['horizon']!r}: {what}; set [stratigraphy] on_crossing = \"error\" to refuse such crossings "
+            "instead")

@@ -76,3 +76,32 @@ def test_erosion_cuts_the_older_horizon_where_it_lies_above():
     # A lies above E for x > 1500: a quarter of the domain's plan.
     assert change["percent"] == pytest.approx(25.0, abs=2.0)
     assert change["extent"][0][0] == pytest.approx(5e5 + 1500.0, abs=100.0)
+
+
+def test_the_smooth_positive_part_is_c1_and_never_below_the_positive_part():
+    from foldmesh.surface.thickness import smooth_positive
+
+    x = np.linspace(-3.0, 3.0, 6001)
+    y = smooth_positive(x, 1.0)
+    assert np.all(y >= np.maximum(x, 0.0)) and np.all(y[x <= -1.0] == 0.0) and np.all(y[x >= 1.0] == x[x >= 1.0])
+    slope = np.diff(y) / np.diff(x)
+    assert np.abs(np.diff(slope)).max() < 2e-3  # no jump in the slope
+
+
+def test_min_thickness_moves_only_where_the_data_do_not_constrain_the_horizon():
+    # Y's data stop at x = 1000; its extension dips into O beyond. With min_thickness it is moved, not cut.
+    keep = lambda xy: xy[:, 0] < 1000.0  # noqa: E731
+    clouds = {"Y": _cloud(lambda xy: -400.0 - 0.1 * xy[:, 0], seed=1, keep=keep),
+              "O": _cloud(_flat(-520.0), seed=2)}
+    column = _column(clouds, Stratigraphy(order=("Y", "O"), min_thickness=20.0))
+    (change,) = column.changes
+    assert change["horizon"] == "Y" and "moved up" in change["action"] and "ends against" not in change["action"]
+    moved, original = column.fitted[0].sheet, _column(clouds, Stratigraphy(order=("Y", "O"))).fitted[0].sheet
+    data = clouds["Y"]
+    assert np.abs(moved.offset(data)).max() < 1e-6 * BOX.diagonal  # data stay on the surface
+    far = np.array([[1900.0, y, 0.0] for y in np.linspace(100.0, 1400.0, 14)])
+    far[:, 2] = moved.lift(moved.to_uv(far))[:, 2]
+    o = column.fitted[1].sheet
+    assert np.all(far[:, 2] - o.lift(o.to_uv(far))[:, 2] > 20.0 * 0.95)
+    assert column.sides == {}  # no contact left: nothing ends against anything
+    assert original is not moved
