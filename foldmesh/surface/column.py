@@ -70,10 +70,12 @@ class Column:
         the faults' bounds of :func:`foldmesh.surface.fault_blocks` plus the
         horizons each horizon now ends against.
     changes : tuple of dict
-        Every horizon that now ends against another: ``horizon``, ``against``,
-        ``relation``, ``reason``, ``area`` (m², inside the domain, of the part
-        cut away), ``percent`` (of the horizon's area in the domain), ``where``
-        (the centre of that part, user coordinates) and ``extent``.
+        Every horizon that now ends against another or was moved off it:
+        ``horizon``, ``against``, ``relation``, ``reason``, ``action`` (what
+        was done), ``moved`` (largest move, m; ``min_thickness``), ``area``
+        (m², inside the domain, of the part cut away or too close), ``percent``
+        (of the horizon's area in the domain), ``where`` (the centre of that
+        part, user coordinates) and ``extent`` (its x, y range).
     warnings : tuple of str
     left_out : tuple of str
         Horizons that are not height fields (folded, triangulated, finite):
@@ -282,7 +284,8 @@ def _end_against(h: _Horizon, other: _Horizon, sign: float, relation: str, conte
     cut = _cut_area(h, other, up, context)
     context.sides.setdefault(h.index, []).append((other.index, sign))
     return [{"horizon": context.name(h), "against": context.name(other), "relation": relation,
-             "reason": f"{relation}: {context.name(h)!r} ends against {context.name(other)!r}", **cut}]
+             "reason": f"{relation}: {context.name(h)!r} ends against {context.name(other)!r}",
+             "action": f"ends against {context.name(other)!r}", "moved": 0.0, **cut}]
 
 
 def _resolve_crossing(young: _Horizon, old: _Horizon, context: _Context, thickness: float = 0.0) -> dict | None:
