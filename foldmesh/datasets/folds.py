@@ -24,6 +24,8 @@ __all__ = [
     "recumbent_fold",
     "isoclinal_fold",
     "recumbent_fold_model",
+    "finite_fold_model",
+    "hinge_for_separation",
 ]
 
 #: Samples per model unit of profile length used for the exact profile.
@@ -203,13 +205,17 @@ def recumbent_fold(*, y_range=(-150.0, 1650.0), start=(-150.0, -720.0), limb: fl
     return Fold(name, start, 0.0, (limb, limb), np.pi, hinge, y_range, wobble=0.04, wavelength=1100.0)
 
 
+def hinge_for_separation(separation: float) -> float:
+    """Arc length of the smooth-step hinge turning by pi whose straight limbs end up ``separation`` apart."""
+    # For the smooth-step hinge the separation is hinge * integral_0^1 sin(pi * smoothstep(t)) dt.
+    t = (np.arange(20000) + 0.5) / 20000
+    return separation / float(np.mean(np.sin(np.pi * t * t * (3 - 2 * t))))
+
+
 def isoclinal_fold(*, separation: float = 120.0, limb: float = 900.0, y_range=(0.0, 1200.0),
                    name: str = "isoclinal") -> Fold:
     """An isoclinal fold: parallel straight limbs ``separation`` apart joined by a tight hinge."""
-    # For the smooth-step hinge the separation is hinge * integral_0^1 sin(pi * smoothstep(t)) dt.
-    t = (np.arange(20000) + 0.5) / 20000
-    factor = float(np.mean(np.sin(np.pi * t * t * (3 - 2 * t))))
-    return Fold(name, (0.0, 0.0), 0.0, (limb, limb), np.pi, separation / factor, y_range)
+    return Fold(name, (0.0, 0.0), 0.0, (limb, limb), np.pi, hinge_for_separation(separation), y_range)
 
 
 @dataclass(frozen=True)
@@ -247,12 +253,16 @@ def recumbent_fold_model(
     unfold: str = "auto",
     boundary: str = "auto",
     name: str = "recumbent_fold",
+    y_gap: float | None = None,
 ) -> tuple[Model, FoldTruth]:
     """A box split by one recumbent fold into its core and the rock around it.
 
     The fold's limbs leave the box through the ``x = xmin`` wall and its
     sheet reaches past both ``y`` walls, so the core (between the limbs,
     closed by the wall) and the surrounding rock are two compartments.
+    With ``y_gap`` the data stop that far short of both ``y`` walls instead:
+    the sheet must be extended along its fold axis to reach them, and the
+    analytic volumes are those of the fold continued along the axis.
 
     Parameters
     ----------
@@ -266,6 +276,9 @@ def recumbent_fold_model(
     unfold, boundary : str
         The surface's routing options (default ``"auto"``).
     name : str
+    y_gap : float, optional
+        Data stop this far inside both ``y`` walls (default: they reach a
+        tenth of the box past them).
 
     Returns
     -------
@@ -276,7 +289,8 @@ def recumbent_fold_model(
     (x0, y0, z0), (x1, y1, z1) = box.lower, box.upper
     lx, ly, lz = x1 - x0, y1 - y0, z1 - z0
     margin = 0.1 * min(lx, ly)
-    fold = recumbent_fold(y_range=(y0 - margin, y1 + margin), start=(x0 - margin, z0 + 0.28 * lz),
+    y_range = (y0 - margin, y1 + margin) if y_gap is None else (y0 + y_gap, y1 - y_gap)
+    fold = recumbent_fold(y_range=y_range, start=(x0 - margin, z0 + 0.28 * lz),
                           limb=0.72 * lx + margin, hinge=0.35 * lx)
     n = int(round(fold.area / spacing**2))
     points = fold.sample(n, noise=noise, seed=seed)
@@ -299,3 +313,51 @@ def recumbent_fold_model(
     areas = {fold.name: inside_length * ly, "domain_xmin": ly * lz, "domain_xmax": ly * lz,
              "domain_ymin": lx * lz, "domain_ymax": lx * lz, "domain_zmin": lx * ly, "domain_zmax": lx * ly}
     return model, FoldTruth(box, fold, {"Core": core, "Host": box.volume - core}, areas, spacing)
+
+
+def finite_fold_model(
+    *,
+    separation: float = 100.0,
+    limb: float = 1000.0,
+    width: float = 1000.0,
+    clearance: float = 300.0,
+    refine_length: float = 100.0,
+    points: int = 8000,
+    noise: float = 0.0,
+    seed: int = 0,
+    name: str = "fold_nappe",
+) -> tuple[Model, FoldTruth]:
+    """A recumbent fold that lies wholly inside the box: a fold nappe, free edge on every side.
+
+    The limbs run ``limb`` along x, ``separation`` apart (they overlap in plan
+    over about ``limb``), ``width`` along the fold axis y; the box leaves
+    ``clearance`` around the sheet on every side.  The sheet separates no
+    rock, so the box is one unit (``Rock``, material 1) whose volume is the
+    box's; ``points`` is the size of the stratified cloud.
+
+    Returns
+    -------
+    model : Model
+        The surface has ``extend = False``.
+    truth : FoldTruth
+        ``surface_areas`` holds the whole sheet's area.
+    """
+    hinge = hinge_for_separation(separation)
+    fold = Fold(name.split("_")[-1], (clearance, clearance + separation), 0.0, (limb, limb), np.pi, hinge,
+                (clearance, clearance + width), wobble=0.01, wavelength=1100.0)
+    sample = fold.sample(points, noise=noise, seed=seed)
+    xz = fold.xz
+    top = float(xz[:, 1].max())
+    box = Box((0.0, 0.0, 0.0), (float(xz[:, 0].max()) + clearance, width + 2 * clearance, top + clearance))
+    # The profile starts below the hinge's top: shift so that the lowest limb point is clearance above z = 0.
+    lift = clearance - float(xz[:, 1].min())
+    sample = sample + [0.0, 0.0, lift]
+    fold = Fold(fold.name, (fold.start[0], fold.start[1] + lift), fold.heading, fold.limbs, fold.turn, fold.hinge,
+                fold.y_range, fold.wobble, fold.wavelength)
+    box = Box((0.0, 0.0, 0.0), (box.upper[0], box.upper[1], float(fold.xz[:, 1].max()) + clearance))
+    spacing = float(np.sqrt(fold.area / len(sample)))
+    surface = SurfaceSpec(fold.name, role="horizon", extend=False, data=PointCloud(sample, fold.name))
+    seed_point = (0.5 * clearance, 0.5 * box.upper[1], 0.5 * box.upper[2])
+    model = Model(name=name, surfaces=(surface,), domain=box, units=(UnitSpec("Rock", 1, (seed_point,)),),
+                  mesh=MeshOptions(refine_length=refine_length))
+    return model, FoldTruth(box, fold, {"Rock": box.volume}, {fold.name: fold.area}, spacing)

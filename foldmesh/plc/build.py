@@ -17,7 +17,7 @@ from foldmesh.errors import IntersectionError
 from foldmesh.model import Box
 from foldmesh.plc.network import Line, insert_triple_points, intersection_lines, loop_lines, resample_lines
 from foldmesh.plc.wells import WellChains, well_chains
-from foldmesh.surface import MeshSheet, kept_side
+from foldmesh.surface import MappedSheet, MeshSheet, kept_side
 from foldmesh.tol import Tolerance
 
 __all__ = ["Network", "build_network", "check_horizon_crossings"]
@@ -90,6 +90,7 @@ def build_network(sheets, sides: dict, box: Box, *, wells=(), well_lengths=(), o
     loops = _keep_mesh_vertices(loops, sheets)
     every = lines + loops
     every = resample_lines(every, [min(sheets[a].length, sheets[b].length) for a, b in (l.pair for l in every)])
+    every = _loops_on_mapped_sheets(every, sheets)
     chains = well_chains(wells, well_lengths, meshes, box,
                          accept=lambda k, points: kept_side(points, sides.get(k, []), sheets),
                          names=[s.name for s in sheets], tol=tol)
@@ -104,6 +105,26 @@ def _keep_mesh_vertices(loops: list[Line], sheets) -> list[Line]:
         if isinstance(sheet, MeshSheet):
             keep = np.flatnonzero(sheet.is_boundary_vertex(line.points))
             line = Line(line.pair, line.points, line.closed, np.union1d(line.fixed, keep).astype(np.int64))
+        out.append(line)
+    return out
+
+
+def _loops_on_mapped_sheets(lines: list[Line], sheets) -> list[Line]:
+    """The free nodes of a finite mapped sheet's loop, moved from the chords of its ring onto the sheet.
+
+    Resampling puts nodes on the straight edges of the lifted ring; on a
+    curved fold (a hinge) those chords leave the surface.  Each free node
+    is lifted from its parameter point instead; fixed nodes (line ends,
+    shared with other lines) keep their coordinates.
+    """
+    out = []
+    for line in lines:
+        sheet = sheets[line.pair[0]]
+        if line.pair[0] == line.pair[1] and isinstance(sheet, MappedSheet):
+            free = np.setdiff1d(np.arange(len(line.points)), line.fixed)
+            points = line.points.copy()
+            points[free] = sheet.lift(sheet.to_uv(points[free]))
+            line = Line(line.pair, points, line.closed, line.fixed)
         out.append(line)
     return out
 

@@ -14,6 +14,13 @@ and the point's barycentric coordinates in it.  A folded surface is not
 extended far beyond its data: the working mesh reaches ``extension`` past
 the region boundary (the unfolded boundary loop) and the outline a little
 further, and the caller checks that this takes it past the domain walls.
+
+A *finite* mapped sheet (``extend = false``: a fold nappe, a folded lens
+inside the volume) keeps its region loop as its own boundary: its working
+mesh is the region triangulated in the map up to that loop, lifted, so the
+lifted loop (:meth:`MappedSheet.rings`) is exactly the working mesh's
+boundary and the lines that leave the sheet end on it, as for a finite
+:class:`~foldmesh.surface.Sheet`.
 """
 
 from __future__ import annotations
@@ -27,7 +34,7 @@ from foldmesh.errors import SurfaceError
 from foldmesh.geometry.proximity import closest_points
 from foldmesh.geometry.resample import subdivide_loop
 from foldmesh.surface.interpolate import HeightField, fit_field
-from foldmesh.surface.triangulate import grid_mesh
+from foldmesh.surface.triangulate import grid_mesh, triangulate
 
 __all__ = ["MappedSheet", "SurfaceMap", "fit_map"]
 
@@ -103,6 +110,9 @@ class MappedSheet:
         simple, counter-clockwise.
     normals_sign : float
         +1 or -1: the side of the sheet :meth:`offset` counts positive.
+    loops : tuple of (k, 3) float
+        Empty for a sheet that reaches the walls; for a finite sheet its own
+        boundary, ``(lift(region),)``: the sheet ends there inside the volume.
     """
 
     name: str
@@ -124,8 +134,8 @@ class MappedSheet:
 
     @property
     def finite(self) -> bool:
-        """Folded sheets reach the domain walls: never finite."""
-        return False
+        """Whether the sheet ends at its own boundary (its region loop) instead of at the walls."""
+        return len(self.loops) > 0
 
     def lift(self, uv: np.ndarray) -> np.ndarray:
         """(n, 2) parameter points -> (n, 3) points on the surface."""
@@ -140,8 +150,13 @@ class MappedSheet:
         return subdivide_loop(self.outline_loop, length)
 
     def rings(self, spacing: float) -> list[np.ndarray]:
-        """A folded sheet is not finite: no loops."""
-        return []
+        """The boundary of a finite sheet, the region loop subdivided at ``spacing`` and lifted: [(k, 3)].
+
+        It is exactly the boundary of :meth:`working_mesh` at the same
+        spacing, so lines of the working mesh end on its edges.  Empty for a
+        sheet that reaches the walls.
+        """
+        return [self.lift(subdivide_loop(self.region, spacing))] if self.finite else []
 
     def region_mask(self, q: np.ndarray, extension: float | None = None) -> np.ndarray:
         """Which (m, 2) parameter points lie in the region grown by ``extension`` (default: the sheet's)."""
@@ -157,10 +172,19 @@ class MappedSheet:
     def working_mesh(self, corners: np.ndarray | None = None, spacing: float | None = None):
         """A grid of the grown region at ``spacing``, lifted to 3D: vertices (n, 3), triangles (m, 3).
 
+        For a finite sheet: the region itself triangulated up to its loop.
+
         The last mesh made is the one :meth:`to_uv` inverts exactly.
         """
         spacing = float(spacing or 0.5 * self.length)
         key = round(spacing, 12)
+        if key not in self._cache and self.finite:
+            ring = subdivide_loop(self.region, spacing)
+            index = np.arange(len(ring))
+            grid_uv, triangles = triangulate(ring, np.column_stack([index, np.roll(index, -1)]), length=spacing,
+                                             min_angle=20.0, name=self.name)
+            vertices = self.lift(grid_uv)
+            self._cache[key] = (grid_uv, vertices, triangles, cKDTree(vertices[triangles].mean(axis=1)))
         if key not in self._cache:
             lower = self.region.min(axis=0) - self.extension - 2 * spacing
             upper = self.region.max(axis=0) + self.extension + 2 * spacing

@@ -35,7 +35,7 @@ from foldmesh.surface.sheet import BOX_FACE_NAMES
 from foldmesh.surface.triangulate import grid_mesh
 from foldmesh.tol import Tolerance
 
-__all__ = ["choose", "fit_folded", "unfold_cloud", "CloudUnfolding", "folded_sheet", "planar_loop", "PLANARITY_LIMIT", "EXTENSIONS"]
+__all__ = ["choose", "fit_folded", "unfold_cloud", "CloudUnfolding", "folded_sheet", "finite_folded_sheet", "planar_loop", "PLANARITY_LIMIT", "EXTENSIONS"]
 
 log = logging.getLogger(__name__)
 
@@ -319,6 +319,19 @@ def folded_sheet(points: np.ndarray, *, name: str = "surface", length: float, bo
                                0.0, outline)
 
 
+def finite_folded_sheet(name: str, marker: int, role: str, length: float, fit: CloudUnfolding) -> MappedSheet:
+    """A folded sheet that ends at its own boundary: the data region's loop, lifted, is its free edge.
+
+    Its working mesh is the region triangulated up to that loop
+    (:meth:`MappedSheet.working_mesh`), so intersection lines that leave the
+    sheet end on the loop, which becomes a line of the network with their
+    ends as shared nodes -- as for a finite planar fault.
+    """
+    probe = MappedSheet(name, marker, role, length, fit.points, fit.uv, fit.region, fit.lift, 0.0, fit.region)
+    return MappedSheet(name, marker, role, length, fit.points, fit.uv, fit.region, fit.lift, 0.0, fit.region,
+                       loops=(probe.lift(fit.region),))
+
+
 def fit_folded(spec, points: np.ndarray, *, marker: int, length: float, box, origin, tol: Tolerance,
                decision: dict) -> FittedSurface:
     """Fit a folded surface for the pipeline: :func:`unfold_cloud`, then extend it to reach the walls.
@@ -351,19 +364,21 @@ def fit_folded(spec, points: np.ndarray, *, marker: int, length: float, box, ori
         itself (the message says which).
     SurfaceError
         The surface's data end inside the domain, too far from a wall to
-        extend it; or ``extend = false`` was given.
+        extend it.
+
+    With ``extend = false`` the sheet is finite (:func:`finite_folded_sheet`):
+    it ends at its data region's loop inside the volume.
     """
     name = spec.name
-    if not getattr(spec, "extend", True):
-        raise SurfaceError(f"surface {name!r} is folded (routed to Isomap: {decision['reason']}), and folded surfaces "
-                           "always reach the domain walls: remove extend = false, or use unfold = \"pca\" for a "
-                           "finite surface that is a height field")
     fit = unfold_cloud(points, name=name, boundary_method=decision["boundary"], interpolation=spec.interpolation,
                        smoothing=spec.smoothing, tol=tol)
     decision["isomap"] = fit.numbers
     decision["boundary"] = fit.boundary
-    sheet, reach = _reaching_sheet(name, marker, spec.role, length, fit.points, fit.uv, fit.region,
-                                   fit.lift, box, origin, tol)
+    if spec.extend:
+        sheet, reach = _reaching_sheet(name, marker, spec.role, length, fit.points, fit.uv, fit.region,
+                                       fit.lift, box, origin, tol)
+    else:
+        sheet, reach = finite_folded_sheet(name, marker, spec.role, length, fit), 0.0
     decision["extension"] = reach
     vertices, triangles = sheet.working_mesh(None, 0.5 * length)
     crossing = self_intersections(vertices, triangles, tol=tol.intersect_distance)
