@@ -201,6 +201,13 @@ class MappedSheet:
         _, vertices, triangles, _ = self._cache[key]
         return vertices.copy(), triangles.copy()
 
+    def parameter_mesh(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The last working mesh made: its parameter points (n, 2), vertices (n, 3) and triangles (m, 3)."""
+        if "last" not in self._cache:
+            self.working_mesh()
+        grid_uv, vertices, triangles, _ = self._cache["last"]
+        return grid_uv, vertices, triangles
+
     def _located(self, points: np.ndarray):
         if "last" not in self._cache:
             self.working_mesh()

@@ -29,6 +29,7 @@ from foldmesh.geometry.neighbors import neighbourhood, orient_normals, surface_g
 from foldmesh.geometry.intersect import self_intersections
 from foldmesh.geometry.segments import segment_crossings
 from foldmesh.geometry.resample import subdivide_loop
+from foldmesh.surface.continuation import continue_map
 from foldmesh.surface.fitted import FittedSurface
 from foldmesh.surface.mapped import MappedSheet, fit_map
 from foldmesh.surface.sheet import BOX_FACE_NAMES
@@ -41,8 +42,10 @@ log = logging.getLogger(__name__)
 
 #: s3/s2 below this is "projection-compatible" (the paper's rule).
 PLANARITY_LIMIT = 0.5
-#: How far (in refine lengths) a folded surface may be extended past its data to reach the walls.
-EXTENSIONS = (1.0, 2.0, 3.0)
+#: How far (in refine lengths) a folded surface may be extended past its data to reach the walls: tried in
+#: turn, the first that takes the sheet past every wall it heads for is kept.  Beyond the data the lift is
+#: continued in the map (:mod:`foldmesh.surface.continuation`), so a long extension keeps the fold's shape.
+EXTENSIONS = (1.0, 2.0, 3.0, 5.0, 7.0, 10.0)
 #: Clouds smaller than this are planar by fiat (too few points to measure a fold).
 MIN_MEASURED = 10
 #: The outline lies this many refine lengths beyond the working mesh.
@@ -383,6 +386,7 @@ def fit_folded(spec, points: np.ndarray, *, marker: int, length: float, box, ori
     vertices, triangles = sheet.working_mesh(None, 0.5 * length)
     crossing = self_intersections(vertices, triangles, tol=tol.intersect_distance)
     if len(crossing):
+        _refuse_folded_back_extension(sheet, crossing, reach, box, origin)
         where = vertices[triangles[crossing[0, 0]]].mean(axis=0) + origin
         raise UnfoldError(f"surface {name!r}: the surface lifted from its unfolding intersects itself near "
                           f"{where.round(2).tolist()} ({len(crossing)} triangle pairs); the limbs are too close for "
@@ -393,8 +397,33 @@ def fit_folded(spec, points: np.ndarray, *, marker: int, length: float, box, ori
                          fit.boundary, fit.duplicates_merged, fit.duplicate_spread, decision)
 
 
+def _refuse_folded_back_extension(sheet: MappedSheet, crossing: np.ndarray, reach: float, box, origin) -> None:
+    """Raise if a self-intersection of the working mesh involves its extension beyond the data.
+
+    ``crossing`` (p, 2) are pairs of working-mesh triangles that intersect;
+    the place named is the crossing nearest the middle of the ``box``.
+    """
+    grid_uv, vertices, triangles = sheet.parameter_mesh()
+    beyond = ~sheet.region_mask(grid_uv[triangles].mean(axis=1), 0.0)
+    hit = beyond[crossing].any(axis=1)
+    if not hit.any():
+        return
+    places = vertices[triangles[crossing[hit]]].mean(axis=(1, 2))
+    middle = 0.5 * (np.asarray(box.lower) + np.asarray(box.upper))
+    where = places[np.argmin(np.linalg.norm(places - middle, axis=1))] + origin
+    raise SurfaceError(
+        f"surface {sheet.name!r}: extended {reach:.4g} past its data to reach the domain walls, its continuation "
+        f"folds back onto the sheet itself near {where.round(2).tolist()} ({int(hit.sum())} triangle pairs of the "
+        "extension cross the sheet): the limbs converge beyond the data — give data up to the walls there, or "
+        "move the walls inside the data, or set extend = false to keep the fold finite")
+
+
 def _reaching_sheet(name, marker, role, length, pts, uv, region, lift, box, origin, tol):
-    """The sheet with the smallest extension (in :data:`EXTENSIONS` lengths) whose working mesh leaves the box."""
+    """The sheet with the smallest extension (in :data:`EXTENSIONS` lengths) whose working mesh leaves the box.
+
+    Its lift is continued beyond the data in the map (:func:`continue_map`).
+    """
+    lift = continue_map(lift, region, length)
     for factor in EXTENSIONS:
         reach = factor * length
         probe = MappedSheet(name, marker, role, length, pts, uv, region, lift, reach, region)

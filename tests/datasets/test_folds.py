@@ -106,8 +106,10 @@ def test_asking_for_pca_on_a_recumbent_fold_is_refused():
 @pytest.mark.slow
 def test_a_fold_whose_data_end_inside_the_domain_names_the_wall():
     model, _ = recumbent_fold_model(refine_length=LENGTH)
-    wide = replace(model, domain=Box((-800.0, 0.0, -1000.0), (2000.0, 1500.0, 0.0)))
-    with pytest.raises(SurfaceError, match="surface 'recumbent': its data end inside the domain.*domain_xmin"):
+    # The limbs end 150 past x = 0; continued up to 10 refine lengths (1000), they cannot reach x = -1400.
+    wide = replace(model, domain=Box((-1400.0, 0.0, -1000.0), (2000.0, 1500.0, 0.0)))
+    with pytest.raises(SurfaceError, match="surface 'recumbent': its data end inside the domain.*domain_xmin.*"
+                                           "extended at most 10 refine lengths"):
         mesh(wide)
 
 
