@@ -31,6 +31,7 @@ __all__ = [
     "OPTIMIZED_VOLUME",
     "COLUMN_FOOTPRINT",
     "COLUMN_NOISE",
+    "WELL_LINE_SNAP",
 ]
 
 #: Relative area (to the squared extent of a triangulated surface in its parameter plane) below which an input
@@ -55,6 +56,12 @@ TRIPLE_POINT_REACH = 1e3
 #: Relative area (to a surface's total area) above which the surface counts as extended past its data in the
 #: summary: below it the "extension" is the triangulation rounding the data's boundary.
 EXTENDED_AREA = 1e-3
+#: Relative distance (to a line's refine length) within which a well's crossing with a surface is moved onto an
+#: intersection line of that surface (it becomes a node of the line): a crossing nearer than this would leave a
+#: sliver between itself and the line -- a triangle below Triangle's minimum angle, since the line's segments
+#: may not be split -- or a well segment nearly touching the line.  A quarter length keeps the move well inside
+#: the line's own node spacing.
+WELL_LINE_SNAP = 0.25
 #: Relative distance (to the domain's diagonal) within which a surface's data point lies on a domain face.  Two
 #: sheets this close meet in intersection lines that coincide with the face's own edges and lines, which Triangle
 #: cannot mesh (it crashed on them at 1e-6 m in a 2.7 km box; 1 m below the face meshes): 1e-4 is well above the

@@ -4,7 +4,8 @@
 inserts triple points into all three lines, closes the boundary loops of
 finite sheets (with the line ends on them as shared nodes), resamples every
 line at the finer of its two surfaces' lengths, and finds where the wells
-cross the surfaces.  Both surfaces of a line later receive exactly its nodes.
+cross the surfaces; a crossing next to a line of its surface is moved onto
+the line (it becomes one of the line's nodes).  Both surfaces of a line later receive exactly its nodes.
 """
 
 from __future__ import annotations
@@ -16,9 +17,9 @@ import numpy as np
 from foldmesh.errors import IntersectionError
 from foldmesh.model import Box
 from foldmesh.plc.network import Line, insert_triple_points, intersection_lines, loop_lines, resample_lines
-from foldmesh.plc.wells import WellChains, well_chains
+from foldmesh.plc.wells import WellChains, snap_crossings, well_chains
 from foldmesh.surface import MappedSheet, MeshSheet, kept_side
-from foldmesh.tol import Tolerance
+from foldmesh.tol import WELL_LINE_SNAP, Tolerance
 
 __all__ = ["Network", "build_network", "check_horizon_crossings"]
 
@@ -89,11 +90,13 @@ def build_network(sheets, sides: dict, box: Box, *, wells=(), well_lengths=(), o
     loops, tips = loop_lines(lines, rings, tol=tol.snap_distance)
     loops = _keep_mesh_vertices(loops, sheets)
     every = lines + loops
-    every = resample_lines(every, [min(sheets[a].length, sheets[b].length) for a, b in (l.pair for l in every)])
-    every = _loops_on_mapped_sheets(every, sheets)
+    lengths = [min(sheets[a].length, sheets[b].length) for a, b in (line.pair for line in every)]
+    every = resample_lines(every, lengths)
     chains = well_chains(wells, well_lengths, meshes, box,
                          accept=lambda k, points: kept_side(points, sides.get(k, []), sheets),
                          names=[s.name for s in sheets], tol=tol)
+    chains, every = snap_crossings(chains, every, lengths, snap=WELL_LINE_SNAP, tol=tol.snap_distance)
+    every = _loops_on_mapped_sheets(every, sheets)
     return Network(every, len(lines), triple, tips, chains, meshes)
 
 

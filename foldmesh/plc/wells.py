@@ -10,7 +10,8 @@ from foldmesh.errors import ModelError
 from foldmesh.geometry.resample import resample_polyline
 from foldmesh.geometry.segments import clip_polyline
 
-__all__ = ["segment_triangle_crossings", "insert_nodes", "well_nodes", "attach_segments", "WellChains", "well_chains"]
+__all__ = ["segment_triangle_crossings", "insert_nodes", "well_nodes", "attach_segments", "WellChains", "well_chains",
+           "snap_crossings"]
 
 
 def segment_triangle_crossings(points: np.ndarray, vertices: np.ndarray, faces: np.ndarray, *, tol: float) -> np.ndarray:
@@ -243,3 +244,112 @@ def well_chains(wells, lengths, meshes, box, *, accept, names, tol) -> WellChain
         for k, pts in found.items():
             crossings.setdefault(k, []).append(pts)
     return WellChains(chains, {k: np.vstack(v) for k, v in crossings.items()}, counts)
+
+
+def _segment_pairs(p0, p1, q0, q1) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Closest points between every segment ``p0[i] p1[i]`` and every segment ``q0[j] q1[j]``.
+
+    Returns the points on the p segments (n, m, 3), on the q segments (n, m, 3), and their distances (n, m).
+    """
+    d1, d2 = p1 - p0, q1 - q0
+    r = p0[:, None] - q0[None]                                   # (n, m, 3)
+    a = np.einsum("ik,ik->i", d1, d1)[:, None]
+    e = np.einsum("jk,jk->j", d2, d2)[None]
+    b = d1 @ d2.T
+    c = np.einsum("ik,ijk->ij", d1, r)
+    f = np.einsum("jk,ijk->ij", d2, r)
+    tiny = 1e-300
+    denom = a * e - b * b
+    # Parallel segments (denom ~ 0): start from s = 0; the clamps below find the closest pair either way.
+    s = np.clip(np.where(denom > 1e-12 * np.maximum(a * e, tiny), (b * f - c * e) / np.maximum(denom, tiny), 0.0),
+                0.0, 1.0)
+    t = np.clip((b * s + f) / np.maximum(e, tiny), 0.0, 1.0)
+    s = np.clip((b * t - c) / np.maximum(a, tiny), 0.0, 1.0)
+    d1, d2 = d1[:, None], d2[None]
+    on_p = p0[:, None] + s[..., None] * d1
+    on_q = q0[None] + t[..., None] * d2
+    return on_p, on_q, np.linalg.norm(on_p - on_q, axis=2)
+
+
+def snap_crossings(wells: WellChains, lines: list, lengths, *, snap: float, tol: float) -> tuple[WellChains, list]:
+    """Route wells that pass next to an intersection line through a node of that line.
+
+    Where a well passes within ``snap * lengths[i]`` of line ``i`` and
+    crosses one of the line's two surfaces within ``lengths[i]`` of that
+    place, its crossings with both surfaces there are moved to one node of
+    the line: the line's nearest fixed node (a triple point, an end, a
+    crossing snapped before) if one is that close, else the line's point
+    nearest the well, inserted as a fixed node (and the line resampled
+    between its fixed nodes).  The well's nodes move with the crossings, so
+    it passes through the line there, and both surfaces receive the node
+    with the line: no sliver between a crossing and the line, no well
+    segment grazing it.
+
+    Parameters
+    ----------
+    wells : WellChains
+    lines : list of Line
+        Resampled intersection lines and loops.
+    lengths : sequence of float
+        Node spacing of each line.
+    snap : float
+        Reach, as a fraction of each line's spacing (:data:`foldmesh.tol.WELL_LINE_SNAP`).
+    tol : float
+        Nodes closer than this are one node.
+
+    Returns
+    -------
+    wells : WellChains
+        Crossings and chains with the snapped nodes.
+    lines : list of Line
+    """
+    from foldmesh.geometry.resample import resample_loop
+    from foldmesh.plc.network import Line, insert_points
+
+    lines = list(lines)
+    crossings = {k: v.copy() for k, v in wells.crossings.items()}
+    moved: dict[tuple, np.ndarray] = {}
+    for i in range(len(lines)):
+        line = lines[i]
+        near_surfaces = [k for k in set(line.pair) if k in crossings]
+        if not near_surfaces:
+            continue
+        reach = snap * lengths[i]
+        q = line.points if not line.closed else np.vstack([line.points, line.points[:1]])
+        for _, chain in wells.chains:
+            on_well, on_line, dist = _segment_pairs(chain[:-1], chain[1:], q[:-1], q[1:])
+            w, j = np.unravel_index(int(np.argmin(dist)), dist.shape)
+            if dist[w, j] > reach:
+                continue
+            passing, foot = on_well[w, j], on_line[w, j]
+            hits = [(k, c) for k in near_surfaces for c in
+                    np.flatnonzero(np.linalg.norm(crossings[k] - passing, axis=1) <= lengths[i])]
+            if not hits:
+                continue
+            fixed = line.points[line.fixed]
+            gap = np.linalg.norm(fixed - foot, axis=1) if len(fixed) else np.zeros(0)
+            if len(gap) and gap.min() <= reach:
+                foot = fixed[int(np.argmin(gap))].copy()
+            else:
+                line = insert_points(line, foot[None], tol=tol)
+                resample = resample_loop if line.closed else resample_polyline
+                nodes, kept = resample(line.points, lengths[i], fixed=line.fixed)
+                line = lines[i] = Line(line.pair, nodes, line.closed, kept)
+            for k, c in hits:
+                moved[tuple(crossings[k][c])] = foot
+                crossings[k][c] = foot
+    chains = [(name, _moved_nodes(chain, moved)) for name, chain in wells.chains]
+    return WellChains(chains, crossings, wells.counts), lines
+
+
+def _moved_nodes(chain: np.ndarray, moved: dict) -> np.ndarray:
+    """A well's node chain with its snapped crossings moved; a node moved onto its neighbour is dropped."""
+    if not moved:
+        return chain
+    chain = chain.copy()
+    for j, node in enumerate(chain):
+        target = moved.get(tuple(node))
+        if target is not None:
+            chain[j] = target
+    keep = np.concatenate([[True], np.any(np.diff(chain, axis=0) != 0, axis=1)])
+    return chain[keep]
