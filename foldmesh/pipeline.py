@@ -146,6 +146,7 @@ def mesh(model: Model, *, progress: Progress | None = None, isolate: bool = True
         fitted = [surface.fit_surface(spec, d, model=model, box=box, origin=origin, tol=tol)
                   for spec, d in zip(model.surfaces, data)]
         sides = surface.fault_blocks(model, [f.sheet for f in fitted], data)
+        fitted = surface.bound_folds(fitted, sides, box=box, origin=origin, tol=tol)
         column = surface.resolve_column(model, fitted, data, sides, box, origin=origin, tol=tol)
         fitted, sides = list(column.fitted), column.sides
         sheets = [f.sheet for f in fitted] + surface.box_face_sheets(

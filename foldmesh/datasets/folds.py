@@ -25,6 +25,7 @@ __all__ = [
     "isoclinal_fold",
     "recumbent_fold_model",
     "finite_fold_model",
+    "faulted_fold_model",
     "hinge_for_separation",
 ]
 
@@ -361,3 +362,85 @@ def finite_fold_model(
     model = Model(name=name, surfaces=(surface,), domain=box, units=(UnitSpec("Rock", 1, (seed_point,)),),
                   mesh=MeshOptions(refine_length=refine_length))
     return model, FoldTruth(box, fold, {"Rock": box.volume}, {fold.name: fold.area}, spacing)
+
+
+def faulted_fold_model(
+    *,
+    box: Box = Box((0.0, 0.0, -1000.0), (2000.0, 1500.0, 0.0)),
+    offset: float = 100.0,
+    fault_y: float = 750.0,
+    gap: float = 50.0,
+    refine_length: float = 100.0,
+    spacing: float = 40.0,
+    bounded: bool = True,
+    triangulated: bool = False,
+    seed: int = 0,
+    name: str = "faulted_fold",
+) -> tuple[Model, FoldTruth]:
+    """The recumbent fold of :func:`recumbent_fold_model` cut across by a vertical fault and offset ``offset`` down.
+
+    The fault is the plane ``y = fault_y``; its line with the fold runs across
+    both limbs and the hinge.  The fold is two patches, ``fold_west`` (``y``
+    below the fault) and ``fold_east`` (above it, moved down by ``offset``),
+    whose data stop ``gap`` short of the fault; each is bounded by the fault
+    (``bounded_by``, or found automatically with ``bounded=False``).  Units
+    per block: ``Core_west``, ``Host_west``, ``Core_east``, ``Host_east``.
+    ``triangulated``: the patches are given as triangulated sheets (their
+    exact intrinsic grid) instead of clouds.
+
+    Returns
+    -------
+    model : Model
+    truth : FoldTruth
+        ``unit_volumes`` per unit; the core's cross-section does not change
+        with the offset (the core is closed by the ``x = xmin`` wall).
+    """
+    from foldmesh.datatypes import TriSurface
+
+    (x0, y0, z0), (x1, y1, z1) = box.lower, box.upper
+    lx, ly, lz = x1 - x0, y1 - y0, z1 - z0
+    margin = 0.1 * min(lx, ly)
+    blocks = {"west": ((y0 - margin, fault_y - gap), 0.0), "east": ((fault_y + gap, y1 + margin), -offset)}
+    surfaces, units = [], []
+    fault_points = np.mgrid[x0 - margin: x1 + margin: spacing, z0 - margin: z1 + margin: spacing].reshape(2, -1).T
+    fault = np.column_stack([fault_points[:, 0], np.full(len(fault_points), fault_y), fault_points[:, 1]])
+    reference = recumbent_fold(y_range=(y0, y1), start=(x0 - margin, z0 + 0.28 * lz), limb=0.72 * lx + margin,
+                               hinge=0.35 * lx)
+    core_profile, _ = _clip_profile(reference.xz, reference.s, x0)
+    cx, cz = core_profile[:, 0], core_profile[:, 1]
+    core_area = 0.5 * abs(float(np.dot(cx, np.roll(cz, -1)) - np.dot(cz, np.roll(cx, -1))))
+    volumes = {}
+    xz = reference.xz
+    lower = xz[np.argmin(np.abs(reference.s - 0.5 * reference.limbs[0]))]
+    upper = xz[np.argmin(np.abs(reference.s - (reference.length - 0.5 * reference.limbs[1])))]
+    for k, (block, (y_range, dz)) in enumerate(blocks.items()):
+        fold = recumbent_fold(y_range=y_range, start=(x0 - margin, z0 + 0.28 * lz + dz), limb=0.72 * lx + margin,
+                              hinge=0.35 * lx, name=f"fold_{block}")
+        if triangulated:
+            data = TriSurface(*_intrinsic_mesh(fold, spacing), name=fold.name)
+        else:
+            data = PointCloud(fold.sample(int(round(fold.area / spacing**2)), seed=seed + k), fold.name)
+        surfaces.append(SurfaceSpec(fold.name, role="horizon", data=data,
+                                    bounded_by=("fault",) if bounded else None))
+        width = (fault_y - y0) if block == "west" else (y1 - fault_y)
+        mid_y = 0.5 * (y0 + fault_y) if block == "west" else 0.5 * (fault_y + y1)
+        core_seed = (float(0.5 * (lower[0] + upper[0])), mid_y, float(0.5 * (lower[1] + upper[1])) + dz)
+        host_seed = (x0 + 0.97 * lx, mid_y, z0 + 0.5 * lz)
+        units += [UnitSpec(f"Core_{block}", 2 * k + 1, (core_seed,)), UnitSpec(f"Host_{block}", 2 * k + 2, (host_seed,))]
+        volumes[f"Core_{block}"] = core_area * width
+        volumes[f"Host_{block}"] = lx * lz * width - core_area * width
+    surfaces.append(SurfaceSpec("fault", role="fault", data=PointCloud(fault, "fault")))
+    model = Model(name=name, surfaces=tuple(surfaces), domain=box, units=tuple(units),
+                  mesh=MeshOptions(refine_length=refine_length))
+    return model, FoldTruth(box, reference, volumes, {}, spacing)
+
+
+def _intrinsic_mesh(fold: Fold, step: float) -> tuple[np.ndarray, np.ndarray]:
+    """The fold's sheet triangulated on a grid of its intrinsic coordinates (s, y), lifted by the generator."""
+    (y0, y1), length = fold.y_range, fold.length
+    ns, ny = int(np.ceil(length / step)), int(np.ceil((y1 - y0) / step))
+    s, y = np.meshgrid(np.linspace(0.0, length, ns + 1), np.linspace(y0, y1, ny + 1), indexing="ij")
+    index = np.arange(s.size).reshape(s.shape)
+    a, b, c, d = index[:-1, :-1].ravel(), index[1:, :-1].ravel(), index[1:, 1:].ravel(), index[:-1, 1:].ravel()
+    faces = np.vstack([np.column_stack([a, b, c]), np.column_stack([a, c, d])])
+    return fold.at(s.ravel(), y.ravel()), faces

@@ -10,6 +10,7 @@ boundary (:class:`Sheet`) or to an Isomap unfolding (:class:`MappedSheet`).
 from __future__ import annotations
 
 import logging
+from dataclasses import replace
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -26,7 +27,7 @@ from foldmesh.surface.triangulated import sheet_from_mesh
 from foldmesh.surface.sheet import Sheet
 from foldmesh.tol import FACE_CONTACT, FACE_CONTACT_AREA, Tolerance
 
-__all__ = ["fit_surface", "check_face_contact", "fault_blocks", "kept_side", "FAULT_BLOCK_SHARE"]
+__all__ = ["fit_surface", "check_face_contact", "fault_blocks", "bound_folds", "kept_side", "FAULT_BLOCK_SHARE"]
 
 log = logging.getLogger(__name__)
 
@@ -74,11 +75,11 @@ def fit_surface(spec: SurfaceSpec, data: PointCloud | TriSurface, *, model: Mode
     length = model.refine_length(spec)
     check_face_contact(spec.name, pts, box, length=length, origin=origin, tol=tol)
     if isinstance(data, TriSurface):
-        return _fit_mesh(spec, data, marker, length, origin)
+        return _fit_mesh(spec, data, marker, length, origin, may_be_bounded=bool(_bounding_candidates(spec, model)))
     route = routing.choose(pts, unfold_method=spec.unfold, boundary_method=spec.boundary, name=spec.name, tol=tol)
     if route["unfold"] == "isomap":
         return routing.fit_folded(spec, pts, marker=marker, length=length, box=box, origin=origin, tol=tol,
-                                  decision=route)
+                                  decision=route, may_be_bounded=bool(_bounding_candidates(spec, model)))
     return _fit_height_field(spec, pts, marker, length, route, tol)
 
 
@@ -131,16 +132,30 @@ def check_face_contact(name: str, points: np.ndarray, box: Box, *, length: float
                 f"{'min' if k % 2 == 0 else 'max'} by a few refine lengths)")
 
 
-def _fit_mesh(spec: SurfaceSpec, data: TriSurface, marker: int, length: float, origin) -> FittedSurface:
-    """A triangulated surface meshed by its own triangles inside its exact boundary loops."""
+def _fit_mesh(spec: SurfaceSpec, data: TriSurface, marker: int, length: float, origin, *,
+              may_be_bounded: bool = False) -> FittedSurface:
+    """A triangulated surface meshed by its own triangles inside its exact boundary loops.
+
+    A folded one (meshed in an unfolded map of its triangles) that faults may
+    bound is kept with its map (``unfolding``) and its reach pending: if a
+    fault bounds it, :func:`bound_folds` continues it across the fault as a
+    :class:`~foldmesh.surface.MappedSheet` whose lift inside its boundary
+    is the input triangulation itself.
+    """
     pts = data.vertices
     frame, _ = unfold.parameterize(pts, method="pca")
     loops = boundary.mesh_loops(pts, data.faces, name=spec.name, origin=origin)
     sheet = sheet_from_mesh(spec.name, marker, spec.role, pts, data.faces, loops, frame, length, unfold=spec.unfold)
     edges = pts[data.faces] - pts[np.roll(data.faces, -1, axis=1)]
-    return FittedSurface(sheet, sheet.to_uv(sheet.loops[0]), unfold.planarity(pts), len(pts),
-                         float(np.median(np.linalg.norm(edges, axis=2))), "mesh",
-                         loops=tuple(len(loop) for loop in loops))
+    spacing = float(np.median(np.linalg.norm(edges, axis=2)))
+    unfolding = None
+    if may_be_bounded and spec.extend and sheet.unfold == "isomap" and len(loops) == 1:
+        region = sheet.to_uv(sheet.loops[0])
+        region = region if boundary.loop_area(region) > 0 else region[::-1]
+        unfolding = routing.CloudUnfolding(pts, sheet.height.uv, region, sheet.height, "mesh", 0, 0.0, spacing, {})
+    return FittedSurface(sheet, sheet.to_uv(sheet.loops[0]), unfold.planarity(pts), len(pts), spacing, "mesh",
+                         loops=tuple(len(loop) for loop in loops), pending=unfolding is not None,
+                         unfolding=unfolding)
 
 
 def _fit_height_field(spec: SurfaceSpec, pts: np.ndarray, marker: int, length: float, route: dict,
@@ -170,6 +185,42 @@ def _fit_height_field(spec: SurfaceSpec, pts: np.ndarray, marker: int, length: f
                  spec.name, height.smoothing, misfit["rms"], misfit["max"])
     return FittedSurface(sheet, uv_m[loop], unfold.planarity(pts), len(pts), boundary.spacing(uv_m), method,
                          dup["merged"], dup["max_spread"], route, smoothing=height.smoothing, fit_misfit=misfit)
+
+
+def _bounding_candidates(spec: SurfaceSpec, model: Model) -> list[str]:
+    """Names of the faults that may bound a surface: its ``bounded_by``, else (horizons) every wall-to-wall fault."""
+    if spec.bounded_by is not None:
+        return list(spec.bounded_by)
+    if spec.role != "horizon":
+        return []
+    return [s.name for s in model.surfaces if s.role == "fault" and s.extend and s.name != spec.name]
+
+
+def bound_folds(fitted: list[FittedSurface], sides: dict, *, box: Box, origin, tol: Tolerance) -> list[FittedSurface]:
+    """Folded surfaces fitted with their reach pending, extended just far enough: to the walls or across their faults.
+
+    A fold patch of a fault block (its ``sides`` from :func:`fault_blocks`)
+    need only cross its bounding faults where it does not reach a wall; a
+    folded surface that no fault bounds must reach the walls
+    (:func:`foldmesh.surface.routing.reach_faults`).
+
+    Returns
+    -------
+    list of FittedSurface
+        ``fitted`` with the pending ones replaced.
+    """
+    sheets = [f.sheet for f in fitted]
+    out = []
+    for k, fit in enumerate(fitted):
+        if fit.pending:
+            faults = sides.get(k, [])
+            cut = (lambda points, faults=faults: ~kept_side(points, faults, sheets)) if faults else None
+            if cut is None and fit.sheet.finite:  # a triangulated fold no fault bounds: its own boundary
+                fit = replace(fit, pending=False)
+            else:
+                fit = routing.reach_faults(fit, cut, box=box, origin=origin, tol=tol)
+        out.append(fit)
+    return out
 
 
 def fault_blocks(model: Model, sheets, data) -> dict[int, list[tuple[int, float]]]:

@@ -43,6 +43,12 @@ class FittedSurface:
         Misfit of the (merged) data to the fitted height field: ``rms``,
         ``max`` (model units) and ``where`` (the worst point, local
         coordinates); None where the lift is not a height field.
+    pending : bool
+        A folded sheet that faults may bound: fitted at the longest
+        extension, its reach still to be decided
+        (:func:`foldmesh.surface.fit.bound_folds`).
+    unfolding : CloudUnfolding or None
+        The unfolding of a folded cloud, kept to extend its sheet again.
     """
 
     sheet: object
@@ -57,3 +63,5 @@ class FittedSurface:
     loops: tuple[int, ...] = field(default_factory=tuple)
     smoothing: float | None = None
     fit_misfit: dict | None = None
+    pending: bool = False
+    unfolding: object = None

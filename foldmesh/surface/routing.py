@@ -16,7 +16,7 @@ in ``summary.json`` under ``routing``.
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.sparse import coo_matrix
@@ -36,7 +36,7 @@ from foldmesh.surface.sheet import BOX_FACE_NAMES
 from foldmesh.surface.triangulate import grid_mesh
 from foldmesh.tol import Tolerance
 
-__all__ = ["choose", "fit_folded", "unfold_cloud", "CloudUnfolding", "folded_sheet", "finite_folded_sheet", "planar_loop", "PLANARITY_LIMIT", "EXTENSIONS"]
+__all__ = ["choose", "fit_folded", "unfold_cloud", "CloudUnfolding", "folded_sheet", "finite_folded_sheet", "reach_faults", "planar_loop", "PLANARITY_LIMIT", "EXTENSIONS"]
 
 log = logging.getLogger(__name__)
 
@@ -336,7 +336,7 @@ def finite_folded_sheet(name: str, marker: int, role: str, length: float, fit: C
 
 
 def fit_folded(spec, points: np.ndarray, *, marker: int, length: float, box, origin, tol: Tolerance,
-               decision: dict) -> FittedSurface:
+               decision: dict, may_be_bounded: bool = False) -> FittedSurface:
     """Fit a folded surface for the pipeline: :func:`unfold_cloud`, then extend it to reach the walls.
 
     Parameters
@@ -354,6 +354,11 @@ def fit_folded(spec, points: np.ndarray, *, marker: int, length: float, box, ori
     tol : Tolerance
     decision : dict
         From :func:`choose`; completed with the unfolding's numbers.
+    may_be_bounded : bool
+        Faults may bound the surface (``bounded_by``, or wall-to-wall faults
+        in the model): the sheet is kept at the longest extension, its reach
+        decided by :func:`reach_faults` once the faults are known
+        (``FittedSurface.pending``).
 
     Returns
     -------
@@ -377,24 +382,78 @@ def fit_folded(spec, points: np.ndarray, *, marker: int, length: float, box, ori
                        smoothing=spec.smoothing, tol=tol)
     decision["isomap"] = fit.numbers
     decision["boundary"] = fit.boundary
-    if spec.extend:
+    pending = spec.extend and may_be_bounded
+    if not spec.extend:
+        sheet, reach = finite_folded_sheet(name, marker, spec.role, length, fit), 0.0
+    elif pending:  # its reach is decided once the faults that may bound it are known (reach_faults)
+        sheet, reach = _longest_sheet(name, marker, spec.role, length, fit), EXTENSIONS[-1] * length
+    else:
         sheet, reach = _reaching_sheet(name, marker, spec.role, length, fit.points, fit.uv, fit.region,
                                        fit.lift, box, origin, tol)
-    else:
-        sheet, reach = finite_folded_sheet(name, marker, spec.role, length, fit), 0.0
     decision["extension"] = reach
-    vertices, triangles = sheet.working_mesh(None, 0.5 * length)
+    if not pending:
+        _check_lifted(sheet, reach, box, origin, tol)
+    decision["isomap"]["working_mesh_self_intersections"] = 0
+    return FittedSurface(sheet, fit.region, decision["planarity_ratio"], len(points), fit.spacing,
+                         fit.boundary, fit.duplicates_merged, fit.duplicate_spread, decision,
+                         pending=pending, unfolding=fit)
+
+
+def _check_lifted(sheet: MappedSheet, reach: float, box, origin, tol: Tolerance) -> None:
+    """Refuse a working mesh that intersects itself: in its extension (:func:`_refuse_folded_back_extension`) or not."""
+    vertices, triangles = sheet.working_mesh(None, 0.5 * sheet.length)
     crossing = self_intersections(vertices, triangles, tol=tol.intersect_distance)
     if len(crossing):
         _refuse_folded_back_extension(sheet, crossing, reach, box, origin)
         where = vertices[triangles[crossing[0, 0]]].mean(axis=0) + origin
-        raise UnfoldError(f"surface {name!r}: the surface lifted from its unfolding intersects itself near "
+        raise UnfoldError(f"surface {sheet.name!r}: the surface lifted from its unfolding intersects itself near "
                           f"{where.round(2).tolist()} ({len(crossing)} triangle pairs); the limbs are too close for "
                           "the point spacing or the data are too noisy there: sample it more densely, smooth it "
                           "(smoothing = ...), or split it at the hinge")
-    decision["isomap"]["working_mesh_self_intersections"] = 0
-    return FittedSurface(sheet, fit.region, decision["planarity_ratio"], len(points), fit.spacing,
-                         fit.boundary, fit.duplicates_merged, fit.duplicate_spread, decision)
+
+
+def _longest_sheet(name, marker, role, length, fit: CloudUnfolding) -> MappedSheet:
+    """The sheet at the longest extension in :data:`EXTENSIONS`, continued in the map."""
+    lift = continue_map(fit.lift, fit.region, length)
+    reach = EXTENSIONS[-1] * length
+    probe = MappedSheet(name, marker, role, length, fit.points, fit.uv, fit.region, lift, reach, fit.region)
+    outline = _outline(fit.region, probe, reach + OUTLINE_MARGIN * length, length)
+    return MappedSheet(name, marker, role, length, fit.points, fit.uv, fit.region, lift, reach, outline)
+
+
+def reach_faults(fitted: FittedSurface, cut, *, box, origin, tol: Tolerance) -> FittedSurface:
+    """A folded surface whose data end at faults, extended just far enough to reach the walls or cross the faults.
+
+    Parameters
+    ----------
+    fitted : FittedSurface
+        From :func:`fit_folded` with ``pending`` set.
+    cut : callable or None
+        ``cut(points (n, 3)) -> (n,) bool``: which points lie beyond the
+        surface's bounding faults (on their far side), where the sheet is
+        clipped away; ``None``: no fault bounds it, it must reach the walls.
+    box : Box
+    origin : (3,) float
+    tol : Tolerance
+
+    Raises
+    ------
+    SurfaceError
+        Even crossing its faults, the sheet cannot reach a wall (as in
+        :func:`fit_folded`).
+    UnfoldError
+        The extended sheet intersects itself.
+    """
+    sheet, fit = fitted.sheet, fitted.unfolding
+    length = sheet.length
+    new, reach = _reaching_sheet(sheet.name, sheet.marker, sheet.role, sheet.length, fit.points, fit.uv,
+                                 fit.region, fit.lift, box, origin, tol, cut=cut)
+    _check_lifted(new, reach, box, origin, tol)
+    routing = dict(fitted.routing or {})
+    routing["extension"] = reach
+    if "isomap" in routing:
+        routing["isomap"] = {**routing["isomap"], "working_mesh_self_intersections": 0}
+    return replace(fitted, sheet=new, routing=routing, pending=False)
 
 
 def _refuse_folded_back_extension(sheet: MappedSheet, crossing: np.ndarray, reach: float, box, origin) -> None:
@@ -418,10 +477,12 @@ def _refuse_folded_back_extension(sheet: MappedSheet, crossing: np.ndarray, reac
         "move the walls inside the data, or set extend = false to keep the fold finite")
 
 
-def _reaching_sheet(name, marker, role, length, pts, uv, region, lift, box, origin, tol):
+def _reaching_sheet(name, marker, role, length, pts, uv, region, lift, box, origin, tol, cut=None):
     """The sheet with the smallest extension (in :data:`EXTENSIONS` lengths) whose working mesh leaves the box.
 
     Its lift is continued beyond the data in the map (:func:`continue_map`).
+    ``cut`` (points -> bool) marks rim points beyond bounding faults, which
+    need not leave the box.
     """
     lift = continue_map(lift, region, length)
     for factor in EXTENSIONS:
@@ -431,6 +492,8 @@ def _reaching_sheet(name, marker, role, length, pts, uv, region, lift, box, orig
         rim = _boundary_vertices(triangles)
         # The sheet must leave the box with room for the lines to reach a little past the walls.
         inside = box.contains(vertices[rim], tol=tol.wall_clearance * length)
+        if cut is not None and inside.any():
+            inside[inside] = ~cut(vertices[rim[inside]])
         if not inside.any():
             outline = _outline(region, probe, reach + OUTLINE_MARGIN * length, length)
             sheet = MappedSheet(name, marker, role, length, pts, uv, region, lift, reach, outline,

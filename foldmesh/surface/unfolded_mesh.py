@@ -116,6 +116,10 @@ class MeshMapProjection:
         triangle, bary, _ = self.plane.locate(np.asarray(uv, dtype=float).reshape(-1, 2))
         return np.einsum("nk,nkd->nd", bary, self.vertices[self.faces[triangle]])
 
+    def __call__(self, uv) -> np.ndarray:
+        """:meth:`lift`: the projection is a map ``(u, v) -> (x, y, z)``, as a fitted lift is."""
+        return self.lift(uv)
+
     def offset(self, points) -> np.ndarray:
         """Signed distance (k,) of (k, 3) points from the input triangles, positive on the side of their normals."""
         points = np.asarray(points, dtype=float).reshape(-1, 3)
