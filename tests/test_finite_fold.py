@@ -99,3 +99,34 @@ def test_a_fold_nappe_at_utm_coordinates():
     units = tuple(replace(u, seeds=tuple(tuple(np.add(p, shift)) for p in u.seeds)) for u in model.units)
     result = mesh(replace(model, surfaces=(spec,), domain=box, units=units))
     _check_nappe(result, replace(truth, box=box), origin=shift)
+
+
+@pytest.mark.slow
+def test_lines_ending_on_a_nappe_free_edge_share_its_nodes(nappe):
+    """A wall-to-wall fault through the nappe: its lines with the sheet end on the sheet's loop, at shared nodes."""
+    from foldmesh.datatypes import PointCloud
+    from foldmesh.model import SurfaceSpec
+
+    model, truth = nappe
+    box = model.domain
+    y_fault = 0.5 * (truth.fold.y_range[0] + truth.fold.y_range[1])
+    x, z = np.mgrid[-50: box.upper[0] + 50: 40.0, -50: box.upper[2] + 50: 40.0].reshape(2, -1)
+    fault = np.column_stack([x, y_fault + 0.2 * (z - 0.5 * box.upper[2]), z])
+    spec = SurfaceSpec("F", role="fault", data=PointCloud(fault))
+    rock = replace(model.units[0], seeds=((150.0, 150.0, 350.0), (150.0, box.upper[1] - 150.0, 350.0)))
+    result = mesh(replace(model, surfaces=model.surfaces + (spec,), units=(rock,)))
+    entry = result.summary["surfaces"][0]
+    # The fault cuts across the sheet (both limbs and the hinge): one line, both its ends on the sheet's loop.
+    assert entry["finite"] and entry["line_ends_on_boundary"] >= 2
+    plc = result.plc
+    fold = plc.triangles[plc.markers == 1]
+    fault_tris = plc.triangles[plc.markers == 2]
+    loop = mesh_loops(plc.vertices, fold)
+    assert len(loop) == 1
+    shared = np.intersect1d(np.unique(fault_tris), loop[0])
+    assert len(shared) >= 2  # the line ends are nodes of both the loop and the fault
+    # The fault is closed (it reaches the walls and is cut by the sheet along the line only); the sheet's loop is free.
+    edges, counts, tri_edges = edge_incidence(plc.triangles)
+    free = np.isin(tri_edges, np.flatnonzero(counts == 1)).any(axis=1)
+    assert set(np.unique(plc.markers[free]).tolist()) == {1}
+    assert result.summary["total_volume"] == pytest.approx(box.volume, rel=1e-9)
