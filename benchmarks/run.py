@@ -11,6 +11,8 @@ Prints these tables:
    100 / 50 / 35 / 25 m against TetGen's own time (:mod:`bench_scale`).
 5. element quality and time: TetGen alone, + MMG and the repair, TetGen -O
    (``bench_quality.py``), for the demos at refine 100, 50, 35.
+6. folds that end inside the box, folds continued to far walls and folds
+   offset by a fault: time, size, volume and fold errors (``bench_folds.py``).
 """
 
 from __future__ import annotations
@@ -71,6 +73,9 @@ def main(argv=None) -> int:
     import bench_quality
 
     bench_quality.run((150.0, 100.0) if args.quick else (100.0, 50.0, 35.0))
+    import bench_folds
+
+    bench_folds.main(["nappe", "faulted_bounded_by"] if args.quick else [])
     return 0
 
 

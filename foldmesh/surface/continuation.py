@@ -45,8 +45,8 @@ STATION_STEP = 0.25
 STATION_SMOOTHING = 3.0
 #: The slope across the loop is the secant over this many refine lengths of data inside it.
 SECANT = 2.0
-#: Query points handled at once (bounds the (m, stations) temporaries).
-_CHUNK = 4000
+#: Query point x station pairs handled at once (bounds the (m, stations, 3) temporaries to tens of MB).
+_PAIRS = 1_000_000
 
 
 @dataclass(frozen=True, eq=False)
@@ -120,8 +120,9 @@ class ContinuedMap:
         """The continuation alone at (m, 2) map points outside the region, shape (m, 3)."""
         q = np.asarray(q, dtype=float).reshape(-1, 2)
         out = np.empty((len(q), 3))
-        for lo in range(0, len(q), _CHUNK):
-            out[lo: lo + _CHUNK] = self._continued(q[lo: lo + _CHUNK])
+        chunk = max(1, _PAIRS // len(self.stations))
+        for lo in range(0, len(q), chunk):
+            out[lo: lo + chunk] = self._continued(q[lo: lo + chunk])
         return out
 
     def _continued(self, q: np.ndarray) -> np.ndarray:
