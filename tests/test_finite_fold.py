@@ -130,3 +130,27 @@ def test_lines_ending_on_a_nappe_free_edge_share_its_nodes(nappe):
     free = np.isin(tri_edges, np.flatnonzero(counts == 1)).any(axis=1)
     assert set(np.unique(plc.markers[free]).tolist()) == {1}
     assert result.summary["total_volume"] == pytest.approx(box.volume, rel=1e-9)
+
+
+@pytest.mark.slow
+def test_a_noisy_nappe_from_a_binary_ply_meshes_through_the_cli(tmp_path):
+    """The issue's case: a noisy recumbent fold lying inside the box, ~8,000 points in a binary PLY, extend = false."""
+    import json
+
+    from foldmesh.cli import main
+    from foldmesh.datasets import write_model
+
+    model, truth = finite_fold_model(refine_length=LENGTH, noise=2.0, seed=5)
+    toml = write_model(model, tmp_path / "model")
+    points = model.surfaces[0].data.points
+    header = (f"ply\nformat binary_little_endian 1.0\nelement vertex {len(points)}\n"
+              "property double x\nproperty double y\nproperty double z\nend_header\n").encode()
+    (toml.parent / "data" / "nappe.ply").write_bytes(header + np.ascontiguousarray(points, "<f8").tobytes())
+    text = toml.read_text().replace("data/nappe.xyz", "data/nappe.ply")
+    assert "extend = false" in text
+    toml.write_text(text)
+    assert main(["mesh", str(toml), "-o", str(tmp_path / "out"), "-q"]) == 0
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    nappe = summary["surfaces"][0]
+    assert nappe["finite"] and nappe["unfold"] == "isomap" and nappe["points"] == len(points)
+    assert summary["total_volume"] == pytest.approx(truth.box.volume, rel=1e-9)
