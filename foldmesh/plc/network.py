@@ -20,7 +20,7 @@ from foldmesh.geometry.resample import resample_loop, resample_polyline
 from foldmesh.geometry.segments import clip_polyline, polyline_segments, segment_crossings
 from foldmesh.tol import TRIPLE_POINT_REACH
 
-__all__ = ["Line", "intersection_lines", "insert_triple_points", "resample_lines", "loop_lines", "insert_points"]
+__all__ = ["Line", "intersection_lines", "insert_triple_points", "resample_lines", "loop_lines"]
 
 log = logging.getLogger(__name__)
 
@@ -220,19 +220,6 @@ def _insert(line: Line, inserts, tol: float) -> Line:
     if not line.closed:
         fixed_idx = np.union1d(fixed_idx, [0, len(allpts) - 1])
     return Line(line.pair, allpts, line.closed, fixed_idx.astype(np.int64))
-
-
-def insert_points(line: Line, points: np.ndarray, *, tol: float) -> Line:
-    """``line`` with the (q, 3) ``points`` (on or next to it) inserted as fixed nodes at their nearest segments.
-
-    A point within ``tol`` of an existing node replaces that node.
-    """
-    segments = polyline_segments(line.points, line.closed)
-    inserts = []
-    for p in np.asarray(points, dtype=float).reshape(-1, 3):
-        i, t, _ = _nearest_segment(segments, p)
-        inserts.append((i, t, p))
-    return _insert(line, inserts, tol)
 
 
 def resample_lines(lines: list[Line], lengths) -> list[Line]:

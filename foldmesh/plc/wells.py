@@ -271,6 +271,22 @@ def _segment_pairs(p0, p1, q0, q1) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return on_p, on_q, np.linalg.norm(on_p - on_q, axis=2)
 
 
+def _with_node(line, foot: np.ndarray, segment: int, tol: float):
+    """``line`` with ``foot`` (a point of its ``segment``) as a fixed node: an end of the segment within ``tol``, else new."""
+    from foldmesh.plc.network import Line
+
+    points, fixed = line.points.copy(), np.asarray(line.fixed, dtype=np.int64)
+    ends = (segment, (segment + 1) % len(points))
+    gaps = [float(np.linalg.norm(points[e] - foot)) for e in ends]
+    if min(gaps) <= tol:
+        node = ends[int(np.argmin(gaps))]
+        points[node] = foot
+        return Line(line.pair, points, line.closed, np.union1d(fixed, [node]).astype(np.int64))
+    points = np.insert(points, segment + 1, foot, axis=0)
+    fixed = np.union1d(fixed + (fixed > segment), [segment + 1]).astype(np.int64)
+    return Line(line.pair, points, line.closed, fixed)
+
+
 def snap_crossings(wells: WellChains, lines: list, lengths, *, snap: float, tol: float) -> tuple[WellChains, list]:
     """Route wells that pass next to an intersection line through a node of that line.
 
@@ -304,7 +320,7 @@ def snap_crossings(wells: WellChains, lines: list, lengths, *, snap: float, tol:
     lines : list of Line
     """
     from foldmesh.geometry.resample import resample_loop
-    from foldmesh.plc.network import Line, insert_points
+    from foldmesh.plc.network import Line
 
     lines = list(lines)
     crossings = {k: v.copy() for k, v in wells.crossings.items()}
@@ -331,7 +347,7 @@ def snap_crossings(wells: WellChains, lines: list, lengths, *, snap: float, tol:
             if len(gap) and gap.min() <= reach:
                 foot = fixed[int(np.argmin(gap))].copy()
             else:
-                line = insert_points(line, foot[None], tol=tol)
+                line = _with_node(line, foot, int(j), tol)
                 resample = resample_loop if line.closed else resample_polyline
                 nodes, kept = resample(line.points, lengths[i], fixed=line.fixed)
                 line = lines[i] = Line(line.pair, nodes, line.closed, kept)
