@@ -90,12 +90,12 @@ def build_network(sheets, sides: dict, box: Box, *, wells=(), well_lengths=(), o
     loops, tips = loop_lines(lines, rings, tol=tol.snap_distance)
     loops = _keep_mesh_vertices(loops, sheets)
     every = lines + loops
-    lengths = [min(sheets[a].length, sheets[b].length) for a, b in (line.pair for line in every)]
-    every = resample_lines(every, lengths)
+    every = resample_lines(every, [min(sheets[a].length, sheets[b].length) for a, b in (l.pair for l in every)])
     chains = well_chains(wells, well_lengths, meshes, box,
                          accept=lambda k, points: kept_side(points, sides.get(k, []), sheets),
                          names=[s.name for s in sheets], tol=tol)
-    chains, every = snap_crossings(chains, every, lengths, snap=WELL_LINE_SNAP, tol=tol.snap_distance)
+    spacing = [min(sheets[a].length, sheets[b].length) for a, b in (line.pair for line in every)]
+    chains, every = snap_crossings(chains, every, spacing, snap=WELL_LINE_SNAP, tol=tol.snap_distance)
     every = _loops_on_mapped_sheets(every, sheets)
     return Network(every, len(lines), triple, tips, chains, meshes)
 
