@@ -154,3 +154,20 @@ def test_a_noisy_nappe_from_a_binary_ply_meshes_through_the_cli(tmp_path):
     nappe = summary["surfaces"][0]
     assert nappe["finite"] and nappe["unfold"] == "isomap" and nappe["points"] == len(points)
     assert summary["total_volume"] == pytest.approx(truth.box.volume, rel=1e-9)
+
+
+@pytest.mark.slow
+def test_a_nappe_whose_limbs_pass_a_wall_is_clipped_there_and_free_elsewhere(nappe):
+    model, truth = nappe
+    box = Box((600.0, model.domain.lower[1], model.domain.lower[2]), model.domain.upper)  # limbs start at x = 300
+    rock = replace(model.units[0], seeds=((1500.0, 100.0, 100.0),))
+    result = mesh(replace(model, domain=box, units=(rock,)))
+    entry = result.summary["surfaces"][0]
+    # Its lines with the x-min wall cross both limbs and end on the sheet's loop: four ends.
+    assert entry["finite"] and entry["line_ends_on_boundary"] == 4
+    plc = result.plc
+    edges, counts, tri_edges = edge_incidence(plc.triangles)
+    free = edges[counts == 1]
+    wall = plc.vertices[:, 0].min()  # the x-min wall, in the PLC's frame
+    assert len(free) and np.all(np.abs(plc.vertices[free][..., 0] - wall).max(axis=1) > 1e-9 * box.diagonal)
+    assert result.summary["total_volume"] == pytest.approx(box.volume, rel=1e-9)
