@@ -318,7 +318,10 @@ def test_resample_loop_invariants(case):
         _check_resampled(loop, np.unique(fixed), np.vstack([loop, loop[:1]]), points, fixed_out, length, closed=True)
     else:
         assert np.array_equal(points[0], loop[0])
-        assert len(points) == max(3, int(np.floor(perimeter(loop) / length + 0.5)))
+        # round(perimeter / length); at a tie (x.5 within round-off) the two sums of edge lengths may round apart.
+        ratio = perimeter(loop) / length
+        allowed = {max(3, int(np.floor(ratio + 0.5 + e))) for e in (-1e-9, 0.0, 1e-9)}
+        assert len(points) in allowed
 
 
 @settings(max_examples=200, deadline=None)
