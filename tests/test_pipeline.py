@@ -123,3 +123,20 @@ def test_utm_coordinates_give_identical_tets(demo, demo_utm):
     _, shifted = demo_utm
     np.testing.assert_array_equal(shifted.tets, result.tets)
     np.testing.assert_array_equal(shifted.faces, result.faces)
+
+
+@pytest.mark.parametrize("which", ["local", "utm"])
+def test_every_node_on_a_wall_lies_exactly_on_its_plane(demo, demo_utm, which):
+    """Walls are exactly planar: a simulator finds their nodes by ``x == xmin`` (no 1e-13 m off either side)."""
+    model, result = (demo[0], demo[2]) if which == "local" else demo_utm
+    lower, upper = np.asarray(model.domain.lower), np.asarray(model.domain.upper)
+    near = (np.abs(result.points - lower) < 1e-6 * model.domain.diagonal) | (
+        np.abs(result.points - upper) < 1e-6 * model.domain.diagonal)
+    exact = (result.points == lower) | (result.points == upper)
+    assert near.sum() > 1000 and np.array_equal(near, exact)
+    # Every triangle of a domain face has its three nodes on that face's plane.
+    for marker, name in result.surface_names.items():
+        if name.startswith("domain_"):
+            axis, value = "xyz".index(name[-4]), (lower if name.endswith("min") else upper)["xyz".index(name[-4])]
+            nodes = result.faces[result.facet_markers == marker]
+            assert np.all(result.points[nodes, axis] == value), name

@@ -15,7 +15,7 @@ import numpy as np
 
 from foldmesh.errors import IntersectionError
 from foldmesh.model import Box
-from foldmesh.plc.network import Line, insert_triple_points, intersection_lines, loop_lines, resample_lines
+from foldmesh.plc.network import Line, insert_triple_points, intersection_lines, loop_lines, resample_lines, snap_to_walls
 from foldmesh.plc.wells import WellChains, well_chains
 from foldmesh.surface import MeshSheet, kept_side
 from foldmesh.tol import Tolerance
@@ -90,6 +90,7 @@ def build_network(sheets, sides: dict, box: Box, *, wells=(), well_lengths=(), o
     loops = _keep_mesh_vertices(loops, sheets)
     every = lines + loops
     every = resample_lines(every, [min(sheets[a].length, sheets[b].length) for a, b in (l.pair for l in every)])
+    every = snap_to_walls(every, box.lower, box.upper, tol=tol.merge_distance)
     chains = well_chains(wells, well_lengths, meshes, box,
                          accept=lambda k, points: kept_side(points, sides.get(k, []), sheets),
                          names=[s.name for s in sheets], tol=tol)

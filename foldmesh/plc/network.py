@@ -20,7 +20,7 @@ from foldmesh.geometry.resample import resample_loop, resample_polyline
 from foldmesh.geometry.segments import clip_polyline, polyline_segments, segment_crossings
 from foldmesh.tol import TRIPLE_POINT_REACH
 
-__all__ = ["Line", "intersection_lines", "insert_triple_points", "resample_lines", "loop_lines"]
+__all__ = ["Line", "intersection_lines", "insert_triple_points", "resample_lines", "loop_lines", "snap_to_walls"]
 
 log = logging.getLogger(__name__)
 
@@ -229,6 +229,25 @@ def resample_lines(lines: list[Line], lengths) -> list[Line]:
         resample = resample_loop if line.closed else resample_polyline
         points, fixed = resample(line.points, length, fixed=line.fixed)
         out.append(Line(line.pair, points, line.closed, fixed))
+    return out
+
+
+def snap_to_walls(lines: list[Line], lower, upper, *, tol: float) -> list[Line]:
+    """Give every node within ``tol`` of a wall's plane that wall's coordinate exactly.
+
+    The intersection kernel puts the nodes of a line on a wall within
+    round-off (~1e-13 m) of its plane, on either side; snapped, every wall of
+    the PLC (and of the mesh) is exactly planar, a simulator finds its nodes by
+    ``x == xmin``, and a triple point shared by several lines stays one point.
+    """
+    bounds = np.array([lower, upper], dtype=float)
+    out = []
+    for line in lines:
+        points = line.points.copy()
+        for side in bounds:
+            on = np.abs(points - side) <= tol
+            points[on] = np.broadcast_to(side, points.shape)[on]
+        out.append(Line(line.pair, points, line.closed, line.fixed))
     return out
 
 
