@@ -17,7 +17,7 @@ import numpy as np
 from foldmesh.errors import IntersectionError
 from foldmesh.model import Box
 from foldmesh.plc.network import (Line, insert_triple_points, intersection_lines, loop_lines, resample_lines,
-                                  snap_to_walls)
+                                  onto_walls, snap_to_walls)
 from foldmesh.plc.wells import WellChains, snap_crossings, well_chains
 from foldmesh.surface import MappedSheet, MeshSheet, kept_side
 from foldmesh.tol import WELL_LINE_SNAP, Tolerance
@@ -99,6 +99,7 @@ def build_network(sheets, sides: dict, box: Box, *, wells=(), well_lengths=(), o
     chains, every = snap_crossings(chains, every, spacing, snap=WELL_LINE_SNAP, tol=tol.snap_distance)
     every = _loops_on_mapped_sheets(every, sheets)
     every = snap_to_walls(every, box.lower, box.upper, tol=tol.merge_distance)
+    triple = onto_walls(triple, box.lower, box.upper, tol=tol.merge_distance)
     return Network(every, len(lines), triple, tips, chains, meshes)
 
 

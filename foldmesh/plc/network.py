@@ -20,7 +20,8 @@ from foldmesh.geometry.resample import resample_loop, resample_polyline
 from foldmesh.geometry.segments import clip_polyline, polyline_segments, segment_crossings
 from foldmesh.tol import TRIPLE_POINT_REACH
 
-__all__ = ["Line", "intersection_lines", "insert_triple_points", "resample_lines", "loop_lines", "snap_to_walls"]
+__all__ = ["Line", "intersection_lines", "insert_triple_points", "resample_lines", "loop_lines", "snap_to_walls",
+           "onto_walls"]
 
 log = logging.getLogger(__name__)
 
@@ -240,15 +241,17 @@ def snap_to_walls(lines: list[Line], lower, upper, *, tol: float) -> list[Line]:
     the PLC (and of the mesh) is exactly planar, a simulator finds its nodes by
     ``x == xmin``, and a triple point shared by several lines stays one point.
     """
-    bounds = np.array([lower, upper], dtype=float)
-    out = []
-    for line in lines:
-        points = line.points.copy()
-        for side in bounds:
-            on = np.abs(points - side) <= tol
-            points[on] = np.broadcast_to(side, points.shape)[on]
-        out.append(Line(line.pair, points, line.closed, line.fixed))
-    return out
+    return [Line(line.pair, onto_walls(line.points, lower, upper, tol=tol), line.closed, line.fixed)
+            for line in lines]
+
+
+def onto_walls(points: np.ndarray, lower, upper, *, tol: float) -> np.ndarray:
+    """A copy of ``points`` (n, 3) with every coordinate within ``tol`` of a wall's plane set to it exactly."""
+    points = np.array(points, dtype=float)
+    for side in np.array([lower, upper], dtype=float):
+        on = np.abs(points - side) <= tol
+        points[on] = np.broadcast_to(side, points.shape)[on]
+    return points
 
 
 def loop_lines(lines: list[Line], rings: dict[int, list[np.ndarray]], *, tol: float) -> tuple[list[Line], dict]:
