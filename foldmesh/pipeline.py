@@ -147,6 +147,9 @@ def mesh(model: Model, *, progress: Progress | None = None, isolate: bool = True
         fitted = [surface.fit_surface(spec, d, model=run, box=box, origin=origin, tol=tol, marker=marker)
                   for spec, d, marker in zip(run.surfaces, data, sources.markers)]
         sides = surface.fault_blocks(run, [f.sheet for f in fitted], data)
+        fitted = surface.bound_folds(fitted, sides, box=box, origin=origin, tol=tol)
+        column = surface.resolve_column(run, fitted, data, sides, box, origin=origin, tol=tol)
+        fitted, sides = list(column.fitted), column.sides
         sheets = [f.sheet for f in fitted] + surface.box_face_sheets(
             box.lower, box.upper, first_marker=sources.next_marker, length=model.mesh.refine_length)
     with timer.stage("intersect", f"intersecting {len(sheets)} surfaces pairwise"):
@@ -175,7 +178,8 @@ def mesh(model: Model, *, progress: Progress | None = None, isolate: bool = True
                                           assembled.plc, tol)
         checks += ["wells_are_mesh_edges"] if assembled.well_ids else []
     summary = build_summary(model, fitted, sheets, sides, network, assembled, tetra, regions, volumes, quality,
-                            checks, wells_report, timer.timings, tol, optimized=optimized, pieces=sources.pieces)
+                            checks, wells_report, timer.timings, tol, optimized=optimized, column=column, data=data,
+                            origin=origin, pieces=sources.pieces, meshed=run.surfaces)
     summary["estimate"] = {**asdict(size), "elements": size.elements}
     return _result(tetra, regions, assembled, summary, origin, model.export)
 

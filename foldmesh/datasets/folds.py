@@ -24,6 +24,9 @@ __all__ = [
     "recumbent_fold",
     "isoclinal_fold",
     "recumbent_fold_model",
+    "finite_fold_model",
+    "faulted_fold_model",
+    "hinge_for_separation",
 ]
 
 #: Samples per model unit of profile length used for the exact profile.
@@ -203,13 +206,17 @@ def recumbent_fold(*, y_range=(-150.0, 1650.0), start=(-150.0, -720.0), limb: fl
     return Fold(name, start, 0.0, (limb, limb), np.pi, hinge, y_range, wobble=0.04, wavelength=1100.0)
 
 
+def hinge_for_separation(separation: float) -> float:
+    """Arc length of the smooth-step hinge turning by pi whose straight limbs end up ``separation`` apart."""
+    # For the smooth-step hinge the separation is hinge * integral_0^1 sin(pi * smoothstep(t)) dt.
+    t = (np.arange(20000) + 0.5) / 20000
+    return separation / float(np.mean(np.sin(np.pi * t * t * (3 - 2 * t))))
+
+
 def isoclinal_fold(*, separation: float = 120.0, limb: float = 900.0, y_range=(0.0, 1200.0),
                    name: str = "isoclinal") -> Fold:
     """An isoclinal fold: parallel straight limbs ``separation`` apart joined by a tight hinge."""
-    # For the smooth-step hinge the separation is hinge * integral_0^1 sin(pi * smoothstep(t)) dt.
-    t = (np.arange(20000) + 0.5) / 20000
-    factor = float(np.mean(np.sin(np.pi * t * t * (3 - 2 * t))))
-    return Fold(name, (0.0, 0.0), 0.0, (limb, limb), np.pi, separation / factor, y_range)
+    return Fold(name, (0.0, 0.0), 0.0, (limb, limb), np.pi, hinge_for_separation(separation), y_range)
 
 
 @dataclass(frozen=True)
@@ -247,12 +254,16 @@ def recumbent_fold_model(
     unfold: str = "auto",
     boundary: str = "auto",
     name: str = "recumbent_fold",
+    y_gap: float | None = None,
 ) -> tuple[Model, FoldTruth]:
     """A box split by one recumbent fold into its core and the rock around it.
 
     The fold's limbs leave the box through the ``x = xmin`` wall and its
     sheet reaches past both ``y`` walls, so the core (between the limbs,
     closed by the wall) and the surrounding rock are two compartments.
+    With ``y_gap`` the data stop that far short of both ``y`` walls instead:
+    the sheet must be extended along its fold axis to reach them, and the
+    analytic volumes are those of the fold continued along the axis.
 
     Parameters
     ----------
@@ -266,6 +277,9 @@ def recumbent_fold_model(
     unfold, boundary : str
         The surface's routing options (default ``"auto"``).
     name : str
+    y_gap : float, optional
+        Data stop this far inside both ``y`` walls (default: they reach a
+        tenth of the box past them).
 
     Returns
     -------
@@ -276,7 +290,8 @@ def recumbent_fold_model(
     (x0, y0, z0), (x1, y1, z1) = box.lower, box.upper
     lx, ly, lz = x1 - x0, y1 - y0, z1 - z0
     margin = 0.1 * min(lx, ly)
-    fold = recumbent_fold(y_range=(y0 - margin, y1 + margin), start=(x0 - margin, z0 + 0.28 * lz),
+    y_range = (y0 - margin, y1 + margin) if y_gap is None else (y0 + y_gap, y1 - y_gap)
+    fold = recumbent_fold(y_range=y_range, start=(x0 - margin, z0 + 0.28 * lz),
                           limb=0.72 * lx + margin, hinge=0.35 * lx)
     n = int(round(fold.area / spacing**2))
     points = fold.sample(n, noise=noise, seed=seed)
@@ -299,3 +314,133 @@ def recumbent_fold_model(
     areas = {fold.name: inside_length * ly, "domain_xmin": ly * lz, "domain_xmax": ly * lz,
              "domain_ymin": lx * lz, "domain_ymax": lx * lz, "domain_zmin": lx * ly, "domain_zmax": lx * ly}
     return model, FoldTruth(box, fold, {"Core": core, "Host": box.volume - core}, areas, spacing)
+
+
+def finite_fold_model(
+    *,
+    separation: float = 100.0,
+    limb: float = 1000.0,
+    width: float = 1000.0,
+    clearance: float = 300.0,
+    refine_length: float = 100.0,
+    points: int = 8000,
+    noise: float = 0.0,
+    seed: int = 0,
+    name: str = "fold_nappe",
+) -> tuple[Model, FoldTruth]:
+    """A recumbent fold that lies wholly inside the box: a fold nappe, free edge on every side.
+
+    The limbs run ``limb`` along x, ``separation`` apart (they overlap in plan
+    over about ``limb``), ``width`` along the fold axis y; the box leaves
+    ``clearance`` around the sheet on every side.  The sheet separates no
+    rock, so the box is one unit (``Rock``, material 1) whose volume is the
+    box's; ``points`` is the size of the stratified cloud.
+
+    Returns
+    -------
+    model : Model
+        The surface has ``extend = False``.
+    truth : FoldTruth
+        ``surface_areas`` holds the whole sheet's area.
+    """
+    hinge = hinge_for_separation(separation)
+    fold = Fold(name.split("_")[-1], (clearance, clearance + separation), 0.0, (limb, limb), np.pi, hinge,
+                (clearance, clearance + width), wobble=0.01, wavelength=1100.0)
+    sample = fold.sample(points, noise=noise, seed=seed)
+    xz = fold.xz
+    top = float(xz[:, 1].max())
+    box = Box((0.0, 0.0, 0.0), (float(xz[:, 0].max()) + clearance, width + 2 * clearance, top + clearance))
+    # The profile starts below the hinge's top: shift so that the lowest limb point is clearance above z = 0.
+    lift = clearance - float(xz[:, 1].min())
+    sample = sample + [0.0, 0.0, lift]
+    fold = Fold(fold.name, (fold.start[0], fold.start[1] + lift), fold.heading, fold.limbs, fold.turn, fold.hinge,
+                fold.y_range, fold.wobble, fold.wavelength)
+    box = Box((0.0, 0.0, 0.0), (box.upper[0], box.upper[1], float(fold.xz[:, 1].max()) + clearance))
+    spacing = float(np.sqrt(fold.area / len(sample)))
+    surface = SurfaceSpec(fold.name, role="horizon", extend=False, data=PointCloud(sample, fold.name))
+    seed_point = (0.5 * clearance, 0.5 * box.upper[1], 0.5 * box.upper[2])
+    model = Model(name=name, surfaces=(surface,), domain=box, units=(UnitSpec("Rock", 1, (seed_point,)),),
+                  mesh=MeshOptions(refine_length=refine_length))
+    return model, FoldTruth(box, fold, {"Rock": box.volume}, {fold.name: fold.area}, spacing)
+
+
+def faulted_fold_model(
+    *,
+    box: Box = Box((0.0, 0.0, -1000.0), (2000.0, 1500.0, 0.0)),
+    offset: float = 100.0,
+    fault_y: float = 750.0,
+    gap: float = 50.0,
+    refine_length: float = 100.0,
+    spacing: float = 40.0,
+    bounded: bool = True,
+    triangulated: bool = False,
+    seed: int = 0,
+    name: str = "faulted_fold",
+) -> tuple[Model, FoldTruth]:
+    """The recumbent fold of :func:`recumbent_fold_model` cut across by a vertical fault and offset ``offset`` down.
+
+    The fault is the plane ``y = fault_y``; its line with the fold runs across
+    both limbs and the hinge.  The fold is two patches, ``fold_west`` (``y``
+    below the fault) and ``fold_east`` (above it, moved down by ``offset``),
+    whose data stop ``gap`` short of the fault; each is bounded by the fault
+    (``bounded_by``, or found automatically with ``bounded=False``).  Units
+    per block: ``Core_west``, ``Host_west``, ``Core_east``, ``Host_east``.
+    ``triangulated``: the patches are given as triangulated sheets (their
+    exact intrinsic grid) instead of clouds.
+
+    Returns
+    -------
+    model : Model
+    truth : FoldTruth
+        ``unit_volumes`` per unit; the core's cross-section does not change
+        with the offset (the core is closed by the ``x = xmin`` wall).
+    """
+    from foldmesh.datatypes import TriSurface
+
+    (x0, y0, z0), (x1, y1, z1) = box.lower, box.upper
+    lx, ly, lz = x1 - x0, y1 - y0, z1 - z0
+    margin = 0.1 * min(lx, ly)
+    blocks = {"west": ((y0 - margin, fault_y - gap), 0.0), "east": ((fault_y + gap, y1 + margin), -offset)}
+    surfaces, units = [], []
+    fault_points = np.mgrid[x0 - margin: x1 + margin: spacing, z0 - margin: z1 + margin: spacing].reshape(2, -1).T
+    fault = np.column_stack([fault_points[:, 0], np.full(len(fault_points), fault_y), fault_points[:, 1]])
+    reference = recumbent_fold(y_range=(y0, y1), start=(x0 - margin, z0 + 0.28 * lz), limb=0.72 * lx + margin,
+                               hinge=0.35 * lx)
+    core_profile, _ = _clip_profile(reference.xz, reference.s, x0)
+    cx, cz = core_profile[:, 0], core_profile[:, 1]
+    core_area = 0.5 * abs(float(np.dot(cx, np.roll(cz, -1)) - np.dot(cz, np.roll(cx, -1))))
+    volumes = {}
+    xz = reference.xz
+    lower = xz[np.argmin(np.abs(reference.s - 0.5 * reference.limbs[0]))]
+    upper = xz[np.argmin(np.abs(reference.s - (reference.length - 0.5 * reference.limbs[1])))]
+    for k, (block, (y_range, dz)) in enumerate(blocks.items()):
+        fold = recumbent_fold(y_range=y_range, start=(x0 - margin, z0 + 0.28 * lz + dz), limb=0.72 * lx + margin,
+                              hinge=0.35 * lx, name=f"fold_{block}")
+        if triangulated:
+            data = TriSurface(*_intrinsic_mesh(fold, spacing), name=fold.name)
+        else:
+            data = PointCloud(fold.sample(int(round(fold.area / spacing**2)), seed=seed + k), fold.name)
+        surfaces.append(SurfaceSpec(fold.name, role="horizon", data=data,
+                                    bounded_by=("fault",) if bounded else None))
+        width = (fault_y - y0) if block == "west" else (y1 - fault_y)
+        mid_y = 0.5 * (y0 + fault_y) if block == "west" else 0.5 * (fault_y + y1)
+        core_seed = (float(0.5 * (lower[0] + upper[0])), mid_y, float(0.5 * (lower[1] + upper[1])) + dz)
+        host_seed = (x0 + 0.97 * lx, mid_y, z0 + 0.5 * lz)
+        units += [UnitSpec(f"Core_{block}", 2 * k + 1, (core_seed,)), UnitSpec(f"Host_{block}", 2 * k + 2, (host_seed,))]
+        volumes[f"Core_{block}"] = core_area * width
+        volumes[f"Host_{block}"] = lx * lz * width - core_area * width
+    surfaces.append(SurfaceSpec("fault", role="fault", data=PointCloud(fault, "fault")))
+    model = Model(name=name, surfaces=tuple(surfaces), domain=box, units=tuple(units),
+                  mesh=MeshOptions(refine_length=refine_length))
+    return model, FoldTruth(box, reference, volumes, {}, spacing)
+
+
+def _intrinsic_mesh(fold: Fold, step: float) -> tuple[np.ndarray, np.ndarray]:
+    """The fold's sheet triangulated on a grid of its intrinsic coordinates (s, y), lifted by the generator."""
+    (y0, y1), length = fold.y_range, fold.length
+    ns, ny = int(np.ceil(length / step)), int(np.ceil((y1 - y0) / step))
+    s, y = np.meshgrid(np.linspace(0.0, length, ns + 1), np.linspace(y0, y1, ny + 1), indexing="ij")
+    index = np.arange(s.size).reshape(s.shape)
+    a, b, c, d = index[:-1, :-1].ravel(), index[1:, :-1].ravel(), index[1:, 1:].ravel(), index[:-1, 1:].ravel()
+    faces = np.vstack([np.column_stack([a, b, c]), np.column_stack([a, c, d])])
+    return fold.at(s.ravel(), y.ravel()), faces

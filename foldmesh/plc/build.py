@@ -4,7 +4,8 @@
 inserts triple points into all three lines, closes the boundary loops of
 finite sheets (with the line ends on them as shared nodes), resamples every
 line at the finer of its two surfaces' lengths, and finds where the wells
-cross the surfaces.  Both surfaces of a line later receive exactly its nodes.
+cross the surfaces; a crossing next to a line of its surface is moved onto
+the line (it becomes one of the line's nodes).  Both surfaces of a line later receive exactly its nodes.
 """
 
 from __future__ import annotations
@@ -16,10 +17,11 @@ import numpy as np
 from foldmesh.errors import IntersectionError
 from foldmesh.model import Box
 from foldmesh.plc.merge import merge_loop_crossings
-from foldmesh.plc.network import Line, insert_triple_points, intersection_lines, loop_lines, resample_lines
-from foldmesh.plc.wells import WellChains, well_chains
-from foldmesh.surface import MeshSheet, kept_side
-from foldmesh.tol import Tolerance
+from foldmesh.plc.network import (Line, insert_triple_points, intersection_lines, loop_lines, resample_lines,
+                                  onto_walls, snap_to_walls)
+from foldmesh.plc.wells import WellChains, snap_crossings, well_chains
+from foldmesh.surface import MappedSheet, MeshSheet, kept_side
+from foldmesh.tol import WELL_LINE_SNAP, Tolerance
 
 __all__ = ["Network", "build_network", "check_horizon_crossings"]
 
@@ -97,6 +99,11 @@ def build_network(sheets, sides: dict, box: Box, *, wells=(), well_lengths=(), o
     chains = well_chains(wells, well_lengths, meshes, box,
                          accept=lambda k, points: kept_side(points, sides.get(k, []), sheets),
                          names=[s.name for s in sheets], tol=tol)
+    spacing = [min(sheets[a].length, sheets[b].length) for a, b in (line.pair for line in every)]
+    chains, every = snap_crossings(chains, every, spacing, snap=WELL_LINE_SNAP, tol=tol.snap_distance)
+    every = _loops_on_mapped_sheets(every, sheets)
+    every = snap_to_walls(every, box.lower, box.upper, tol=tol.merge_distance)
+    triple = onto_walls(triple, box.lower, box.upper, tol=tol.merge_distance)
     return Network(every, len(lines), triple, tips, chains, meshes)
 
 
@@ -127,8 +134,31 @@ def _keep_mesh_vertices(loops: list[Line], sheets) -> list[Line]:
     return out
 
 
+def _loops_on_mapped_sheets(lines: list[Line], sheets) -> list[Line]:
+    """The free nodes of a finite mapped sheet's loop, moved from the chords of its ring onto the sheet.
+
+    Resampling puts nodes on the straight edges of the lifted ring; on a
+    curved fold (a hinge) those chords leave the surface.  Each free node
+    is lifted from its parameter point instead; fixed nodes (line ends,
+    shared with other lines) keep their coordinates.
+    """
+    out = []
+    for line in lines:
+        sheet = sheets[line.pair[0]]
+        if line.pair[0] == line.pair[1] and isinstance(sheet, MappedSheet):
+            free = np.setdiff1d(np.arange(len(line.points)), line.fixed)
+            points = line.points.copy()
+            points[free] = sheet.lift(sheet.to_uv(points[free]))
+            line = Line(line.pair, points, line.closed, line.fixed)
+        out.append(line)
+    return out
+
+
 def check_horizon_crossings(lines: list[Line], sheets, sides: dict, box: Box, origin, tol: Tolerance) -> None:
     """Refuse two horizons that cross inside the domain (on the kept sides of their bounding faults).
+
+    A pair of which one ends against the other (``sides``, from the
+    stratigraphic column) meets along that line by design.
 
     Raises
     ------
@@ -137,6 +167,8 @@ def check_horizon_crossings(lines: list[Line], sheets, sides: dict, box: Box, or
     """
     for line in lines:
         a, b = (sheets[k] for k in line.pair)
+        if _ends_against(sides, *line.pair):
+            continue  # one ends against the other (the stratigraphic column): the line is where it ends
         if a.role == "horizon" and b.role == "horizon":
             inside = box.contains(line.points, tol=-tol.snap_distance)
             for k in line.pair:
@@ -146,3 +178,7 @@ def check_horizon_crossings(lines: list[Line], sheets, sides: dict, box: Box, or
                 raise IntersectionError(
                     f"horizons {a.name!r} and {b.name!r} cross inside the domain near {where.round(2).tolist()}; "
                     "where data is missing their extensions meet — add data there, or trim the domain box")
+
+
+def _ends_against(sides: dict, a: int, b: int) -> bool:
+    return any(j == b for j, _ in sides.get(a, [])) or any(j == a for j, _ in sides.get(b, []))

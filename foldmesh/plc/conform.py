@@ -22,7 +22,8 @@ from foldmesh.plc.merge import WELD_REACH
 from foldmesh.surface import MeshSheet, kept_side, triangulate
 from foldmesh.tol import LOOP_SNAP, Tolerance
 
-__all__ = ["surface_constraints", "conform_surfaces", "conform_sheet", "with_input_edges", "lines_near"]
+__all__ = ["surface_constraints", "conform_surfaces", "conform_sheet", "kept_against", "with_input_edges",
+           "lines_near"]
 
 #: How many of the nearest lines an error names.
 NAMED_LINES = 3
@@ -55,9 +56,71 @@ def conform_surfaces(sheets, network: Network, sides: dict, box: Box, *, min_ang
                                             points=network.wells.crossings.get(k), origin=origin,
                                             names=[s.name for s in sheets])
         centroids = vertices[triangles].mean(axis=1)
-        keep = box.contains(centroids, tol=tol.snap_distance) & kept_side(centroids, sides.get(k, []), sheets)
+        faults = [(j, sign) for j, sign in sides.get(k, []) if sheets[j].role != "horizon"]
+        keep = box.contains(centroids, tol=tol.snap_distance) & kept_side(centroids, faults, sheets)
+        for j, sign in sides.get(k, []):
+            if sheets[j].role == "horizon":
+                keep &= kept_against(vertices, triangles, sheets[j], sign, _line_edges(network.lines, k, j),
+                                     within=keep, tol=tol)
         pieces.append((vertices, triangles[keep], sheet.marker))
     return pieces
+
+
+def _line_edges(lines, a: int, b: int) -> list[np.ndarray]:
+    """The (n, 3) node chains of the lines where sheets ``a`` and ``b`` meet."""
+    return [np.vstack([line.points, line.points[:1]]) if line.closed else line.points
+            for line in lines if set(line.pair) == {a, b}]
+
+
+def kept_against(vertices: np.ndarray, triangles: np.ndarray, other, sign: float, chains, *, within=None,
+                 tol: Tolerance) -> np.ndarray:
+    """Which triangles of a surface that ends against the horizon ``other`` are kept: shape (t,) bool.
+
+    The surface's triangulation contains the lines where it meets ``other``
+    (``chains``, (n, 3) node chains) as edges.  They cut it into regions, and
+    each region is kept whole or dropped whole, by the side of ``other`` its
+    vertices lie on (area-weighted; ``sign`` is the kept side of
+    ``other.offset``).  Two horizons meet at a small angle, so a triangle's
+    centroid (off the smooth surface) can lie on the wrong side of the other
+    near the line; a whole region cannot.  Regions are taken among the
+    triangles ``within`` ((t,) bool, those inside the domain): the lines end
+    a little past the walls, the triangulation reaches farther.
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+    from scipy.spatial import cKDTree
+
+    if len(triangles) == 0:
+        return np.zeros(0, dtype=bool)
+    cut = set()
+    if chains:
+        nodes = np.vstack(chains)
+        dist, index = cKDTree(vertices).query(nodes)
+        index = np.where(dist <= tol.merge_distance, index, -1)
+        start = 0
+        for chain in chains:
+            ids = index[start:start + len(chain)]
+            start += len(chain)
+            pairs = np.column_stack([ids[:-1], ids[1:]])
+            pairs = np.sort(pairs[(pairs >= 0).all(axis=1)], axis=1)
+            cut.update(map(tuple, pairs.tolist()))
+    edges = np.sort(triangles[:, [[0, 1], [1, 2], [2, 0]]].reshape(-1, 2), axis=1)
+    owner = np.repeat(np.arange(len(triangles)), 3)
+    keys, inverse = np.unique(edges, axis=0, return_inverse=True)
+    inverse = inverse.ravel()
+    open_edge = np.array([tuple(e) not in cut for e in keys.tolist()]) if cut else np.ones(len(keys), bool)
+    order = np.argsort(inverse, kind="stable")
+    grouped, owners = inverse[order], owner[order]
+    inner = np.ones(len(triangles), dtype=bool) if within is None else np.asarray(within, dtype=bool)
+    same = (grouped[1:] == grouped[:-1]) & open_edge[grouped[1:]] & inner[owners[1:]] & inner[owners[:-1]]
+    a, b = owners[:-1][same], owners[1:][same]
+    graph = coo_matrix((np.ones(len(a)), (a, b)), shape=(len(triangles),) * 2)
+    _, label = connected_components(graph, directed=False)
+    corner = vertices[triangles]
+    area = 0.5 * np.linalg.norm(np.cross(corner[:, 1] - corner[:, 0], corner[:, 2] - corner[:, 0]), axis=1)
+    side = other.offset(vertices) * sign
+    vote = np.bincount(label, area * side[triangles].mean(axis=1))
+    return vote[label] > 0
 
 
 def conform_sheet(sheet, index: int, lines, outline_corners: np.ndarray, *, min_angle: float, tol: Tolerance,

@@ -21,7 +21,7 @@ from foldmesh.geometry.segments import clip_polyline, polyline_segments, segment
 from foldmesh.tol import TRIPLE_POINT_REACH
 
 __all__ = ["Line", "intersection_lines", "insert_triple_points", "insert_nodes", "nearest_line", "resample_lines",
-           "loop_lines"]
+           "loop_lines", "snap_to_walls", "onto_walls"]
 
 log = logging.getLogger(__name__)
 
@@ -236,6 +236,27 @@ def resample_lines(lines: list[Line], lengths) -> list[Line]:
         points, fixed = resample(line.points, length, fixed=line.fixed)
         out.append(Line(line.pair, points, line.closed, fixed))
     return out
+
+
+def snap_to_walls(lines: list[Line], lower, upper, *, tol: float) -> list[Line]:
+    """Give every node within ``tol`` of a wall's plane that wall's coordinate exactly.
+
+    The intersection kernel puts the nodes of a line on a wall within
+    round-off (~1e-13 m) of its plane, on either side; snapped, every wall of
+    the PLC (and of the mesh) is exactly planar, a simulator finds its nodes by
+    ``x == xmin``, and a triple point shared by several lines stays one point.
+    """
+    return [Line(line.pair, onto_walls(line.points, lower, upper, tol=tol), line.closed, line.fixed)
+            for line in lines]
+
+
+def onto_walls(points: np.ndarray, lower, upper, *, tol: float) -> np.ndarray:
+    """A copy of ``points`` (n, 3) with every coordinate within ``tol`` of a wall's plane set to it exactly."""
+    points = np.array(points, dtype=float)
+    for side in np.array([lower, upper], dtype=float):
+        on = np.abs(points - side) <= tol
+        points[on] = np.broadcast_to(side, points.shape)[on]
+    return points
 
 
 def loop_lines(lines: list[Line], rings: dict[int, list[np.ndarray]], *, tol: float) -> tuple[list[Line], dict]:

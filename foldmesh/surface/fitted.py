@@ -36,6 +36,19 @@ class FittedSurface:
         The routing decision and the numbers behind it, as reported.
     loops : tuple of int
         Vertex counts of a triangulated source's boundary loops.
+    smoothing : float or None
+        The thin-plate spline smoothing used (chosen by GCV for ``smoothing =
+        "auto"``); None where the lift is not a height field.
+    fit_misfit : dict or None
+        Misfit of the (merged) data to the fitted height field: ``rms``,
+        ``max`` (model units) and ``where`` (the worst point, local
+        coordinates); None where the lift is not a height field.
+    pending : bool
+        A folded sheet that faults may bound: fitted at the longest
+        extension, its reach still to be decided
+        (:func:`foldmesh.surface.fit.bound_folds`).
+    unfolding : CloudUnfolding or None
+        The unfolding of a folded cloud, kept to extend its sheet again.
     """
 
     sheet: object
@@ -48,3 +61,7 @@ class FittedSurface:
     duplicate_spread: float = 0.0
     routing: dict | None = None
     loops: tuple[int, ...] = field(default_factory=tuple)
+    smoothing: float | None = None
+    fit_misfit: dict | None = None
+    pending: bool = False
+    unfolding: object = None
