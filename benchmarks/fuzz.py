@@ -44,6 +44,9 @@ FAILURES = ("crash", "hang", "traceback", "leftover")
 #: Address-space limit of each case's process: a run that plans past its estimate fails instead of eating the machine.
 MEMORY_LIMIT = 6 * 2**30
 TIMEOUT = 240.0
+#: Seconds: a run that exits 0 this soon after its signal had finished (the CLI checks for an interrupt after its
+#: last output and exits 130 if one arrived before); one that runs on for longer ignored the signal.
+FINISHING = 1.0
 
 
 @dataclass
@@ -493,10 +496,13 @@ def run_case(case: Case, root: Path, *, timeout: float = TIMEOUT) -> dict:
                 process.wait(timeout=delay)
             except subprocess.TimeoutExpired:
                 os.killpg(process.pid, sent) if sent == signal.SIGINT else process.send_signal(sent)
+                signalled = time.perf_counter()
             else:
                 sent = None  # it had finished before the signal was due
         _, err = process.communicate(timeout=timeout)
         code = process.returncode
+        if sent is not None and code == 0 and time.perf_counter() - signalled < FINISHING:
+            sent = None  # the run had written and printed everything: the signal landed while Python shut down
     except subprocess.TimeoutExpired:
         os.killpg(process.pid, signal.SIGKILL)
         process.communicate()
