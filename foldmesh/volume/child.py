@@ -106,9 +106,13 @@ def follow(proc: subprocess.Popen, *, mesher: str, timeout: float | None = None,
     lines: queue.Queue = queue.Queue()
 
     def read() -> None:
-        for line in proc.stdout:
-            lines.put(line.strip())
-        lines.put(None)
+        try:
+            for line in proc.stdout:
+                lines.put(line.strip())
+        except (ValueError, OSError):
+            pass  # the caller closed the pipe (interrupted, or past its timeout): nothing more to read
+        finally:
+            lines.put(None)
 
     threading.Thread(target=read, daemon=True).start()
     start = last = time.monotonic()
