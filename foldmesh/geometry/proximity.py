@@ -14,6 +14,8 @@ CANDIDATES = 12
 #: numpy (a handful of unit seeds against a PLC: milliseconds) instead of building Open3D's scene — whose import
 #: alone took about 1 s of a 10 s run.
 EXACT_PAIRS = 2_000_000
+#: Pairs measured at once by the exact path (bounds its temporaries to tens of MB).
+_PAIR_BLOCK = 200_000
 
 
 def closest_on_triangles(vertices: np.ndarray, triangles: np.ndarray, queries: np.ndarray, *,
@@ -61,13 +63,18 @@ def closest_on_triangles(vertices: np.ndarray, triangles: np.ndarray, queries: n
 
 def _every_pair(vertices: np.ndarray, triangles: np.ndarray, queries: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """:func:`closest_on_triangles` by measuring every pair (few queries: bounded by :data:`EXACT_PAIRS`)."""
-    a, b, c = (vertices[triangles[:, k]] for k in range(3))
+    corners = vertices[triangles]
     distance = np.empty(len(queries))
     nearest = np.empty(len(queries), dtype=np.int64)
-    for k, query in enumerate(queries):  # each query vectorised over all triangles
-        d = np.linalg.norm(closest_points_on_triangles(np.broadcast_to(query, a.shape), a, b, c) - query, axis=1)
-        nearest[k] = int(np.argmin(d))
-        distance[k] = d[nearest[k]]
+    step = max(1, _PAIR_BLOCK // len(triangles))
+    for start in range(0, len(queries), step):  # blocks of query-triangle pairs, at most EXACT_PAIRS in all
+        block = queries[start:start + step]
+        p = np.repeat(block, len(triangles), axis=0)
+        t = np.tile(corners, (len(block), 1, 1))
+        d = np.linalg.norm(p - closest_points_on_triangles(p, t[:, 0], t[:, 1], t[:, 2]), axis=1)
+        d = d.reshape(len(block), len(triangles))
+        nearest[start:start + step] = np.argmin(d, axis=1)
+        distance[start:start + step] = d[np.arange(len(block)), nearest[start:start + step]]
     return distance, nearest
 
 

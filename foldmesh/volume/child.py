@@ -110,7 +110,9 @@ def follow(proc: subprocess.Popen, *, mesher: str, timeout: float | None = None,
             for line in proc.stdout:
                 lines.put(line.strip())
         except (ValueError, OSError):
-            pass  # the caller closed the pipe (interrupted, or past its timeout): nothing more to read
+            if not proc.stdout.closed:
+                raise
+            # The caller closed the pipe (interrupted, or past its timeout): nothing more to read.
         finally:
             lines.put(None)
 
