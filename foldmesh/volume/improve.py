@@ -26,6 +26,8 @@ the same star).  The loop runs over the few bad tetrahedra only (hundreds in
 
 from __future__ import annotations
 
+import functools
+
 import numba
 import numpy as np
 
@@ -43,11 +45,17 @@ _GAIN = 1e-9
 #: Relative difference (to the old tetrahedra's volume) above which a flip's new tetrahedra do not tile the same
 #: region (they overlap or leave a gap); a valid flip differs by round-off (~1e-15).
 _TILE = 1e-9
+#: Most tetrahedra around an edge that an edge removal replaces (7: 42 triangulations of the ring to try).
+_MAX_RING = 7
 #: Fractions of the way towards a smoothing target that are tried, longest first.
 _STEPS = (1.0, 0.5, 0.25)
 #: Compass search steps, as fractions of the mean distance to the neighbours, coarse to fine.
 _COMPASS = (0.1, 0.03)
 _DIRECTIONS = np.vstack([np.eye(3), -np.eye(3)])
+#: Faces of a tetrahedron, face k opposite corner k, outward for a positive one (a new vertex inside joins them
+#: as ``(v, a, b, c)``, positive); and its six edges.
+_FACES = np.array([[1, 2, 3], [0, 3, 2], [0, 1, 3], [0, 2, 1]])
+_EDGES = np.array([[0, 1], [0, 2], [0, 3], [1, 2], [1, 3], [2, 3]])
 #: Most successful compass moves per step size (each raises the worst score around the vertex).
 _COMPASS_ROUNDS = 20
 
@@ -119,8 +127,10 @@ def _scores(points, tets, ids, min_dihedral, max_radius_edge):  # pragma: no cov
 class _Mesh:
     """The mesh being repaired: tetrahedra with room to grow, alive flags, compartments and vertex stars."""
 
-    def __init__(self, points, tets, refs, keep_faces, keep_edges, min_dihedral, max_radius_edge):
+    def __init__(self, points, tets, refs, free, keep_faces, keep_edges, min_dihedral, max_radius_edge):
         self.points = np.ascontiguousarray(points, dtype=np.float64).copy()
+        self.free = np.asarray(free, dtype=bool).copy()
+        self.used = len(self.points)  # rows of points in use (new vertices are appended)
         self.count = len(tets)
         self.tets = np.zeros((self.count + 1024, 4), dtype=np.int64)
         self.tets[:self.count] = tets
@@ -137,6 +147,21 @@ class _Mesh:
         self.keep_edges = {tuple(e) for e in np.sort(keep_edges, axis=1).tolist()}
         self.bounds = (float(min_dihedral), float(max_radius_edge))
 
+    def spare(self) -> int:
+        """The id the next new vertex gets (a row of ``points`` not used by any tet yet)."""
+        if self.used == len(self.points):
+            grow = max(len(self.points) // 8, 64)
+            self.points = np.vstack([self.points, np.zeros((grow, 3))])
+            self.free = np.concatenate([self.free, np.ones(grow, dtype=bool)])
+        return self.used
+
+    def add_point(self, point: np.ndarray) -> int:
+        """A new free vertex at ``point``; returns its id."""
+        v = self.spare()
+        self.points[v] = point
+        self.used += 1
+        return v
+
     def scores(self, ids: np.ndarray) -> np.ndarray:
         return _scores(self.points, self.tets, ids, *self.bounds)
 
@@ -144,6 +169,8 @@ class _Mesh:
         """Alive tetrahedra around vertex ``v``."""
         ids = self.rewritten.get(v)
         if ids is None:
+            if v + 1 >= len(self.start):  # a new vertex not in any tet yet
+                return np.zeros(0, dtype=np.int64)
             ids = self.owner[self.start[v]:self.start[v + 1]]
         return ids[self.alive[ids]]
 
@@ -191,12 +218,12 @@ def improve_tets(points: np.ndarray, tets: np.ndarray, refs: np.ndarray, free: n
 
     Returns
     -------
-    points : (n, 3) float
-        Moved free vertices; collapsed ones stay, unused.
+    points : (n', 3) float
+        The input's (free ones moved; collapsed ones stay, unused), then the inserted vertices.
     tets : (m', 4) int
     refs : (m',) int
     """
-    mesh = _Mesh(points, tets, refs, keep_faces, keep_edges, min_dihedral, max(max_radius_edge, REPAIR_RADIUS_EDGE))
+    mesh = _Mesh(points, tets, refs, free, keep_faces, keep_edges, min_dihedral, max(max_radius_edge, REPAIR_RADIUS_EDGE))
     for _ in range(passes):
         score = mesh.scores(np.arange(mesh.count))
         bad = np.flatnonzero(mesh.alive[:mesh.count] & (score < 1.0))
@@ -207,14 +234,16 @@ def improve_tets(points: np.ndarray, tets: np.ndarray, refs: np.ndarray, free: n
             if _flip(mesh, t):
                 changed = True
                 continue
-            for v in mesh.tets[t][free[mesh.tets[t]]].tolist():
+            for v in mesh.tets[t][mesh.free[mesh.tets[t]]].tolist():
                 if _smooth(mesh, v) or _collapse(mesh, v):
                     changed = True
                     break
+            else:
+                changed = _insert(mesh, t) or changed
         if not changed:
             break
     keep = np.flatnonzero(mesh.alive[:mesh.count])
-    return mesh.points, mesh.tets[keep], mesh.refs[keep]
+    return mesh.points[:mesh.used], mesh.tets[keep], mesh.refs[keep]
 
 
 def _smooth(mesh: _Mesh, v: int) -> bool:
@@ -248,7 +277,16 @@ def _smooth(mesh: _Mesh, v: int) -> bool:
                 best, best_score = points[v].copy(), new
     # Then a compass search around the best position so far (the targets miss caps whose apex must move sideways).
     spacing = np.linalg.norm(points[ring] - here, axis=1).mean()
-    centre = here if best is None else best
+    found, _ = _compass(mesh, v, ids, here if best is None else best, best_score, spacing)
+    best = found if found is not None else best
+    points[v] = here if best is None else best
+    return best is not None
+
+
+def _compass(mesh: _Mesh, v: int, ids: np.ndarray, centre: np.ndarray, best_score: float, spacing: float):
+    """Compass search for vertex ``v`` from ``centre``: ``(position, score)`` of the best place found whose worst
+    score over tets ``ids`` beats ``best_score`` (``(None, best_score)`` if none); leaves ``v`` anywhere."""
+    points, best = mesh.points, None
     for fraction in _COMPASS:
         moved, rounds = True, 0
         while moved and rounds < _COMPASS_ROUNDS:
@@ -258,8 +296,7 @@ def _smooth(mesh: _Mesh, v: int) -> bool:
                 new = mesh.scores(ids).min()
                 if new > best_score:
                     best, best_score, centre, moved = points[v].copy(), new, points[v].copy(), True
-    points[v] = here if best is None else best
-    return best is not None
+    return best, best_score
 
 
 def _collapse(mesh: _Mesh, v: int) -> bool:
@@ -289,8 +326,9 @@ def _collapse(mesh: _Mesh, v: int) -> bool:
 
 
 def _flip(mesh: _Mesh, t: int) -> bool:
-    """The best 2-3 flip (a face of ``t``) or 3-2 flip (an edge of ``t``) that raises the worst score, if any."""
-    mesh.reserve(3)
+    """The best 2-3 flip (a face of ``t``) or edge removal (an edge of ``t`` with 3 to :data:`_MAX_RING` tets around
+    it: 3-2, 4-4, 5-6, ...) that raises the worst score, if any."""
+    mesh.reserve(2 * (_MAX_RING - 2))
     tets = mesh.tets
     corners = tets[t].tolist()
     best = None
@@ -306,20 +344,23 @@ def _flip(mesh: _Mesh, t: int) -> bool:
         d, e = corners[k], int(np.setdiff1d(tets[other[0]], face)[0])
         a, b, c = face
         new = np.array([[a, b, d, e], [b, c, d, e], [c, a, d, e]])
-        best = _better(mesh, np.array([t, other[0]]), new, best)
-    for i in range(4):  # 3-2: an edge of t with exactly three tets around it
+        best = _better(mesh, np.array([t, other[0]]), new, best, groups=np.zeros(3, dtype=np.int64))
+    for i in range(4):  # edge removal (3-2 for three tets): an inner edge of t and the ring of tets around it
         for j in range(i + 1, 4):
             d, e = corners[i], corners[j]
             if (min(d, e), max(d, e)) in mesh.keep_edges:
                 continue
             ring = np.intersect1d(mesh.star(d), mesh.star(e))
-            if len(ring) != 3 or np.any(mesh.refs[ring] != mesh.refs[t]):
+            if not 3 <= len(ring) <= _MAX_RING or np.any(mesh.refs[ring] != mesh.refs[t]):
                 continue
-            around = np.setdiff1d(tets[ring], [d, e])
-            if len(around) != 3 or any(tuple(sorted((d, e, int(x)))) in mesh.keep_faces for x in around):
+            polygon = _ring_polygon(tets[ring], d, e)
+            if polygon is None or any(tuple(sorted((d, e, x))) in mesh.keep_faces for x in polygon):
                 continue
-            a, b, c = around.tolist()
-            best = _better(mesh, ring, np.array([[a, b, c, d], [a, b, c, e]]), best, opposite=True)
+            groups = np.repeat([[0, 1]], len(polygon) - 2, axis=0).ravel()
+            for triangles in _triangulations(len(polygon)):
+                tris = np.asarray(polygon)[triangles]
+                new = np.column_stack([np.repeat(tris, 2, axis=0), np.tile([d, e], len(tris))])
+                best = _better(mesh, ring, new, best, groups=groups)
     if best is None or best[0] <= worst_t * (1 + _GAIN) + _GAIN:
         return False
     _, old, new = best
@@ -327,15 +368,15 @@ def _flip(mesh: _Mesh, t: int) -> bool:
     return True
 
 
-def _better(mesh: _Mesh, old: np.ndarray, new: np.ndarray, best, *, opposite: bool = False):
+def _better(mesh: _Mesh, old: np.ndarray, new: np.ndarray, best, *, groups: np.ndarray):
     """``(score, old, new)`` if replacing tets ``old`` by ``new`` (oriented here) tiles the same region and scores
-    above both the old tets and ``best``; else ``best``.  ``opposite``: the two new tets must have opposite signs
-    (a 3-2 flip); otherwise all the same sign (a 2-3 flip)."""
+    above both the old tets and ``best``; else ``best``.  ``groups``: the new tets of one group must all have the same
+    sign, those of group 1 the opposite of group 0 (an edge removal's tets on either end of the edge)."""
     volumes = tet_volumes(mesh.points, new)
     if np.any(volumes == 0):
         return best
-    signs = np.sign(volumes)
-    if (opposite and signs[0] == signs[1]) or (not opposite and np.any(signs != signs[0])):
+    signs = np.sign(volumes) * np.where(groups == 1, -1.0, 1.0)
+    if np.any(signs != signs[0]):
         return best
     new = np.where((volumes < 0)[:, None], new[:, [1, 0, 2, 3]], new)
     total = tet_volumes(mesh.points, mesh.tets[old]).sum()
@@ -348,3 +389,125 @@ def _better(mesh: _Mesh, old: np.ndarray, new: np.ndarray, best, *, opposite: bo
     if score > old_score * (1 + _GAIN) + _GAIN and (best is None or score > best[0]):
         return score, old, new
     return best
+
+
+def _insert(mesh: _Mesh, t: int) -> bool:
+    """A new free vertex in a cavity around ``t``, where the worst new tet is best, if that beats the cavity's worst.
+
+    The cavities tried: ``t`` alone, ``t`` with its neighbour across each face that is not a marked triangle, and
+    the tets around each edge of ``t`` that is not a well segment (an edge split).  The cavity's boundary faces stay
+    (marked triangles among them); its inner faces must not be marked triangles, its inner edges not well segments,
+    and every vertex of it stays (on its boundary), so no fixed entity changes.  This reaches the tets whose four
+    corners are all on surfaces, which no smoothing, collapse or flip can change.
+    """
+    corners = mesh.tets[t].tolist()
+    cavities = [(np.array([t]), None)]
+    for k in range(4):
+        face = tuple(sorted(corners[:k] + corners[k + 1:]))
+        if face not in mesh.keep_faces:
+            other = np.intersect1d(np.intersect1d(mesh.star(face[0]), mesh.star(face[1])), mesh.star(face[2]))
+            if len(other) == 2:
+                cavities.append((other, None))
+    for i in range(4):
+        for j in range(i + 1, 4):
+            d, e = corners[i], corners[j]
+            if (min(d, e), max(d, e)) not in mesh.keep_edges:
+                cavities.append((np.intersect1d(mesh.star(d), mesh.star(e)), (d, e)))
+    best = None
+    for cavity, edge in cavities:
+        boundary = _cavity_boundary(mesh, cavity)
+        if boundary is None:
+            continue
+        old_score = mesh.scores(cavity).min()
+        starts = [mesh.points[np.unique(mesh.tets[cavity])].mean(axis=0), mesh.points[corners].mean(axis=0)]
+        if edge is not None:
+            starts.append(0.5 * (mesh.points[edge[0]] + mesh.points[edge[1]]))
+        found = _place(mesh, cavity, boundary, starts)
+        if found is not None and found[0] > old_score * (1 + _GAIN) + _GAIN and (best is None or found[0] > best[0]):
+            best = (found[0], found[1], cavity, boundary)
+    if best is None:
+        return False
+    _, point, cavity, boundary = best
+    v = mesh.add_point(point)
+    mesh.replace(cavity, np.column_stack([np.full(len(boundary), v), boundary]), int(mesh.refs[t]))
+    return True
+
+
+def _cavity_boundary(mesh: _Mesh, cavity: np.ndarray):
+    """The outward boundary faces (b, 3) of the tets ``cavity``, or None if they mix compartments, an inner face is
+    a marked triangle, an inner edge a well segment, or a vertex would vanish."""
+    if len(cavity) == 0 or np.any(mesh.refs[cavity] != mesh.refs[cavity[0]]):
+        return None
+    faces = mesh.tets[cavity][:, _FACES].reshape(-1, 3)
+    keys = np.sort(faces, axis=1)
+    _, inverse, counts = np.unique(keys, axis=0, return_inverse=True, return_counts=True)
+    once = counts[inverse.ravel()] == 1
+    if np.any(counts > 2) or any(tuple(k) in mesh.keep_faces for k in keys[~once].tolist()):
+        return None
+    boundary = faces[once]
+    if len(np.unique(boundary)) != len(np.unique(mesh.tets[cavity])):
+        return None
+    edges = {tuple(e) for e in np.sort(boundary[:, [[0, 1], [1, 2], [2, 0]]].reshape(-1, 2), axis=1).tolist()}
+    inner = np.sort(mesh.tets[cavity][:, _EDGES].reshape(-1, 2), axis=1)
+    if any(tuple(e) in mesh.keep_edges and tuple(e) not in edges for e in inner.tolist()):
+        return None
+    return boundary
+
+
+def _place(mesh: _Mesh, cavity: np.ndarray, boundary: np.ndarray, starts: list):
+    """``(worst score, position)`` of the best new vertex joined to the ``boundary`` faces of ``cavity``, searched
+    from ``starts``; None if no position gives positive tets that tile the cavity."""
+    mesh.reserve(len(boundary) + 1)
+    v = mesh.spare()  # not a vertex of any alive tet
+    probe = np.arange(mesh.count, mesh.count + len(boundary))
+    mesh.tets[probe] = np.column_stack([np.full(len(boundary), v), boundary])
+    best, best_score = starts[0], -np.inf
+    for start in starts:
+        mesh.points[v] = start
+        score = mesh.scores(probe).min()
+        if score > best_score:
+            best, best_score = start.copy(), score
+    spacing = np.linalg.norm(mesh.points[boundary.ravel()] - best, axis=1).mean()
+    found, found_score = _compass(mesh, v, probe, best, best_score, spacing)
+    if found is not None:
+        best, best_score = found, found_score
+    if not np.isfinite(best_score):
+        return None
+    mesh.points[v] = best
+    total = tet_volumes(mesh.points, mesh.tets[cavity]).sum()
+    if abs(tet_volumes(mesh.points, mesh.tets[probe]).sum() - total) > _TILE * total:
+        return None
+    return best_score, best
+
+
+def _ring_polygon(ring_tets: np.ndarray, d: int, e: int):
+    """The vertices around edge ``(d, e)`` in cyclic order, from the tets around it; None if the ring is open."""
+    pairs = [[x for x in row if x != d and x != e] for row in ring_tets.tolist()]
+    if any(len(p) != 2 for p in pairs):
+        return None
+    neighbours: dict[int, list[int]] = {}
+    for a, b in pairs:
+        neighbours.setdefault(a, []).append(b)
+        neighbours.setdefault(b, []).append(a)
+    if len(neighbours) != len(pairs) or any(len(v) != 2 for v in neighbours.values()):
+        return None
+    start = min(neighbours)
+    polygon, previous = [start], None
+    while len(polygon) < len(pairs):
+        a, b = neighbours[polygon[-1]]
+        nxt = b if a == previous else a
+        previous = polygon[-1]
+        polygon.append(nxt)
+    return polygon if polygon[0] in neighbours[polygon[-1]] else None
+
+
+@functools.lru_cache(maxsize=None)
+def _triangulations(m: int) -> tuple[np.ndarray, ...]:
+    """Every triangulation of a convex polygon of ``m`` corners, each as (m - 2, 3) corner indices."""
+
+    def within(i: int, j: int) -> list[list[tuple[int, int, int]]]:
+        if j - i < 2:
+            return [[]]
+        return [[(i, k, j)] + left + right for k in range(i + 1, j) for left in within(i, k) for right in within(k, j)]
+
+    return tuple(np.array(t, dtype=np.int64) for t in within(0, m - 1))

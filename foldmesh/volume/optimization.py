@@ -45,10 +45,11 @@ log = logging.getLogger(__name__)
 OPTIMIZERS = MODEL_OPTIMIZERS
 #: Tetrahedron faces, face k opposite vertex k, outward for a positive tetrahedron.
 _TET_FACES = np.array([[1, 2, 3], [0, 3, 2], [0, 1, 3], [0, 2, 1]])
-#: Layers of neighbouring tetrahedra (sharing a vertex) given to MMG around each tetrahedron that misses a bound:
-#: MMG needs room to swap and move: with two layers some caps stay at the region's edge (radius-edge up to 2.4 on the
-#: demos at refine 100), with three the repair after it meets both goals on every demo; the whole mesh costs 1.5x.
-REGION_RINGS = 3
+#: Layers of neighbouring tetrahedra (sharing a vertex) given to MMG around each tetrahedron that misses a bound, one
+#: entry per pass (MMG, then the local repair): the first pass on one layer (15 % of the mesh at refine 50; three
+#: layers are 90 % of it and cost 2-3x for the same result), then three layers around the few tets that still miss
+#: (MMG needs room to swap and move: with one layer a few caps stay at the region's edge), kept if no worse.
+REGION_RINGS = (1, 3)
 #: Vertex count below which three sorted vertex ids code one int64 (n**3 < 2**63).
 _MAX_CODED = 2_097_151
 
@@ -114,15 +115,25 @@ def _mmg(vm: VolumeMesh, plc: PLC, *, min_dihedral: float, max_radius_edge: floa
     fixed[segments.ravel()] = True
     refs = np.round(vm.attributes).astype(np.int64)
     aim = max(max_radius_edge, REPAIR_RADIUS_EDGE)
-    region = _grow(vm.tets, tet_scores(vm.points, vm.tets, min_dihedral=min_dihedral, max_radius_edge=aim) < 1.0,
-                   rings=REGION_RINGS)
     points, tets, out_refs = vm.points, vm.tets, refs
-    if region.any():
-        points, tets, out_refs = _mmg_region(vm, region, refs, fixed, segments, isolate=isolate)
-    free = np.ones(len(points), dtype=bool)
-    free[:len(fixed)] = ~fixed
-    points, tets, out_refs = improve_tets(points, tets, out_refs, free, min_dihedral=min_dihedral,
-                                          max_radius_edge=max_radius_edge, keep_faces=faces, keep_edges=segments)
+    scores = tet_scores(points, tets, min_dihedral=min_dihedral, max_radius_edge=aim)
+    worst = scores.min(initial=np.inf)
+    for rings in REGION_RINGS:
+        if not np.any(scores < 1.0):
+            break
+        region = _grow(tets, scores < 1.0, rings=rings)
+        mesh = _Region(points, tets, out_refs, faces, vm.face_markers)
+        new_points, new_tets, new_refs = _mmg_region(mesh, region, fixed, segments, isolate=isolate)
+        free = np.ones(len(new_points), dtype=bool)
+        free[:len(fixed)] = ~fixed
+        new_points, new_tets, new_refs = improve_tets(new_points, new_tets, new_refs, free, min_dihedral=min_dihedral,
+                                                      max_radius_edge=max_radius_edge, keep_faces=faces,
+                                                      keep_edges=segments)
+        new_scores = tet_scores(new_points, new_tets, min_dihedral=min_dihedral, max_radius_edge=aim)
+        if new_scores.min(initial=np.inf) < worst:  # each pass is kept only if its worst tet is no worse
+            break
+        points, tets, out_refs, scores = new_points, new_tets, new_refs, new_scores
+        worst = scores.min(initial=np.inf)
     used = np.zeros(len(points), dtype=bool)
     used[tets.ravel()] = True
     used[:len(fixed)] |= fixed
@@ -148,7 +159,18 @@ def _grow(tets: np.ndarray, selected: np.ndarray, *, rings: int) -> np.ndarray:
     return region
 
 
-def _mmg_region(vm: VolumeMesh, region: np.ndarray, refs: np.ndarray, fixed: np.ndarray, segments: np.ndarray, *,
+@dataclass(frozen=True)
+class _Region:
+    """The mesh a pass of MMG works on: points, tets, their compartments, and the marked faces."""
+
+    points: np.ndarray
+    tets: np.ndarray
+    refs: np.ndarray
+    faces: np.ndarray
+    face_markers: np.ndarray
+
+
+def _mmg_region(vm: _Region, region: np.ndarray, fixed: np.ndarray, segments: np.ndarray, *,
                 isolate: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """MMG on the tets of ``region``, its boundary and every marked face or well edge in it required.
 
@@ -169,11 +191,14 @@ def _mmg_region(vm: VolumeMesh, region: np.ndarray, refs: np.ndarray, fixed: np.
     markers = markers[first]
     seg = segments[np.all(np.isin(segments, ids), axis=1)]
     seg_local = np.searchsorted(ids, seg)
-    required = np.unique(np.concatenate([triangles.ravel(), np.flatnonzero(fixed[ids]), seg_local.ravel()]))
+    kept = np.zeros(len(vm.points), dtype=bool)  # the vertices of an earlier pass's MMG or repair are free
+    kept[:len(fixed)] = fixed
+    required = np.unique(np.concatenate([triangles.ravel(), np.flatnonzero(kept[ids]), seg_local.ravel()]))
     edges = np.unique(np.sort(np.vstack([triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [2, 0]],
                                          seg_local]), axis=1), axis=0)
     # Centred, like TetGen's input: MMG rescales to a unit box, and offsets waste digits.
     center = 0.5 * (vm.points.min(axis=0) + vm.points.max(axis=0))
+    refs = vm.refs
     inputs = {"points": vm.points[ids] - center, "tets": local, "refs": refs[region], "faces": triangles,
               "markers": markers, "edges": edges, "required": required,
               "frozen": _tets_on_edges(local, len(ids), seg_local)}

@@ -140,7 +140,8 @@ def test_a_single_lost_or_moved_marked_triangle_is_refused(meshed, damage, monke
 
 def _flip_one_marked_triangle(points, tets, faces):
     """Two bottom-wall triangles (z = 0) that share an edge and whose tets share the apex, re-split along the
-    other diagonal of their quad: the same volume, but both marked triangles are gone."""
+    other diagonal of their quad: the same volume, but both marked triangles are gone (pairs already gone in an
+    earlier pass are skipped)."""
     bottom = np.flatnonzero(np.all(points[faces][:, :, 2] == 0.0, axis=1))
     keys = tet_face_keys(tets)
     owner = np.tile(np.arange(len(tets)), 4)
@@ -148,7 +149,7 @@ def _flip_one_marked_triangle(points, tets, faces):
     for i in bottom.tolist():
         for j in bottom.tolist():
             shared = set(faces[i]) & set(faces[j])
-            if i < j and len(shared) == 2:
+            if i < j and len(shared) == 2 and all(tuple(sorted(faces[k])) in lookup for k in (i, j)):
                 ti, tj = lookup[tuple(sorted(faces[i]))], lookup[tuple(sorted(faces[j]))]
                 apex = set(tets[ti]) - set(faces[i])
                 if apex == set(tets[tj]) - set(faces[j]):
@@ -192,7 +193,7 @@ def test_repair_never_lowers_the_worst_score_and_keeps_the_volume(seed, jitter):
     before = tet_scores(moved, tets, min_dihedral=30.0, max_radius_edge=2.0).min()
     out_points, out_tets, refs = improve_tets(moved, tets, np.zeros(len(tets), int), interior, min_dihedral=30.0,
                                               max_radius_edge=2.0)
-    np.testing.assert_array_equal(out_points[~interior], moved[~interior])
+    np.testing.assert_array_equal(out_points[:len(moved)][~interior], moved[~interior])  # new vertices follow
     assert tet_volumes(out_points, out_tets).min() > 0
     assert tet_volumes(out_points, out_tets).sum() == pytest.approx(1.0, rel=1e-12)
     assert tet_scores(out_points, out_tets, min_dihedral=30.0, max_radius_edge=2.0).min() >= before - 1e-12
@@ -206,3 +207,47 @@ def test_mesh_options_validate_optimize_and_min_dihedral():
     for bad in (0.0, -1.0, 75.0, float("nan"), "10"):
         with pytest.raises(ModelError, match="min_dihedral"):
             MeshOptions(min_dihedral=bad)
+
+
+def _long_octahedron():
+    """An octahedron stretched along x (corners +-2.5, +-1, +-1) cut into the four tets around its long diagonal
+    (radius-edge 3.16); every corner is fixed and every hull triangle marked, as when all four corners of a tet
+    lie on surfaces."""
+    points = np.array([[2.5, 0, 0], [-2.5, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], float)
+    ring = [2, 4, 3, 5]
+    tets = np.array([[0, 1, ring[i], ring[(i + 1) % 4]] for i in range(4)])
+    tets[tet_volumes(points, tets) < 0] = tets[tet_volumes(points, tets) < 0][:, [1, 0, 2, 3]]
+    hull = np.array([[a, ring[i], ring[(i + 1) % 4]] for a in (0, 1) for i in range(4)])
+    return points, tets, hull
+
+
+@pytest.mark.parametrize("moves", ["all", "no edge removal", "neither"])
+def test_a_tet_with_all_corners_fixed_is_repaired_by_edge_removal_or_insertion(moves, monkeypatch):
+    """No corner may move and no marked face flip: the old moves (smoothing, collapse, 2-3 and 3-2 flips) leave
+    the tets as they are; a 4-4 edge removal swaps to a short diagonal, and a new vertex inside (an edge split,
+    placed where the worst new tet is best) also meets the bound."""
+    from foldmesh.volume import improve
+
+    points, tets, hull = _long_octahedron()
+    assert radius_edge_ratio(points, tets).max() > 3
+    if moves != "all":
+        monkeypatch.setattr(improve, "_MAX_RING", 3)
+    if moves == "neither":
+        monkeypatch.setattr(improve, "_insert", lambda mesh, t: False)
+    out_points, out_tets, _ = improve_tets(points, tets, np.zeros(4, int), np.zeros(6, bool), min_dihedral=10.0,
+                                           max_radius_edge=2.0, keep_faces=hull)
+    np.testing.assert_array_equal(out_points[:6], points)
+    volumes = tet_volumes(out_points, out_tets)
+    assert volumes.min() > 0 and volumes.sum() == pytest.approx(tet_volumes(points, tets).sum(), rel=1e-12)
+    keys = {tuple(k) for k in tet_face_keys(out_tets).tolist()}
+    assert all(tuple(sorted(f)) in keys for f in hull.tolist())
+    ratio = radius_edge_ratio(out_points, out_tets).max()
+    if moves == "neither":
+        assert len(out_tets) == 4 and ratio > 3
+    else:
+        assert ratio <= 2.0
+        # Edge removal keeps the six corners (a short diagonal); insertion adds one vertex inside, joined to the
+        # eight hull triangles.
+        assert (len(out_points), len(out_tets)) == ((6, 4) if moves == "all" else (7, 8))
+        if moves != "all":
+            assert np.all(np.abs(out_points[6]) < [2.5, 1, 1])
