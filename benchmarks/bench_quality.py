@@ -3,20 +3,26 @@
 ``python benchmarks/bench_quality.py [--lengths 100 50 35] [--demos NAME ...]`` (also part of
 ``./run.sh bench``).  For every demo and refine length it meshes the PLC once with TetGen (timed), optimises that
 mesh with ``optimize = "mmg"`` (timed), and meshes the same PLC again with TetGen's own optimisation (``optimize =
-"tetgen"``: ``q<ratio>/<min_dihedral>O10/7``, timed), and prints one table: tets, TetGen's time, the optimisation's
-time and their ratio, and min dihedral / max radius-edge for the three meshes; TetGen's own optimisation (with
-the dihedral bound) is killed after 10 times TetGen's plain time.  Run heavy sizes with ``nice -n 10``.
+"tetgen"``: ``q<ratio>/<min_dihedral>O10/7``, timed), and prints one table: tets, TetGen's time (the volume stage's
+wall time, and ``mesher_s``: TetGen's own call), the optimisation's time and its ratio to TetGen's own call, min
+dihedral / max radius-edge for the three meshes, and the optimised mesh's tets below ``min_dihedral``
+(``n_below``) and above the radius-edge bound (``n_above``); TetGen's own optimisation (with the dihedral bound)
+is killed after 10 times TetGen's plain time (``--tetgen-opt-limit 0`` skips it).  Run heavy sizes with
+``nice -n 10``; the load average is printed before and after.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from dataclasses import replace
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import numpy as np  # noqa: E402
 
 from foldmesh import volume  # noqa: E402
 from foldmesh.datasets import DEMOS  # noqa: E402
@@ -25,17 +31,23 @@ from foldmesh.geometry.sizing import max_tet_volume  # noqa: E402
 from foldmesh.geometry.quality import dihedral_angles, radius_edge_ratio  # noqa: E402
 from foldmesh.pipeline import mesh  # noqa: E402
 
-COLUMNS = ["demo", "refine", "tets", "tetgen_s", "mmg_s", "mmg/tetgen", "tets_mmg", "dih_tetgen", "dih_mmg",
-           "re_tetgen", "re_mmg", "tetgenO_s", "dih_tetgenO", "re_tetgenO", "fallback"]
+COLUMNS = ["demo", "refine", "tets", "tetgen_s", "mesher_s", "mmg_s", "mmg/mesher", "tets_mmg", "dih_tetgen",
+           "dih_mmg", "n_below", "re_tetgen", "re_mmg", "n_above", "tetgenO_s", "dih_tetgenO", "re_tetgenO", "fallback"]
 
 
 def _quality(points, tets) -> tuple[float, float]:
     return float(dihedral_angles(points, tets).min()), float(radius_edge_ratio(points, tets).max())
 
 
+def _beyond(points, tets, options) -> tuple[int, int]:
+    """Tets below the dihedral bound and above the radius-edge bound the final mesh must meet."""
+    bound = getattr(options, "radius_edge_bound", None) or max(2.0, options.max_radius_edge)
+    return (int(np.sum(dihedral_angles(points, tets).min(axis=1) < options.min_dihedral)),
+            int(np.sum(radius_edge_ratio(points, tets) > bound)))
+
+
 def _demo(name: str, length: float):
-    # The fracture demo lives in a 150 m box: its lengths are a quarter of the others'.
-    kwargs = {"refine_length": length / 4 if name == "fracture_well" else length}
+    kwargs = {"refine_length": length}
     if name == "anticline_fault":
         kwargs["points_per_surface"] = int(1500 * (100.0 / length) ** 2)
     return DEMOS[name][1](**kwargs)[0]
@@ -57,7 +69,7 @@ def run_one(name: str, length: float, *, tetgen_opt_limit: float = 10.0) -> dict
         start = time.perf_counter()
         out = real_opt(vm, plc, options, **kw)
         captured.update(mmg_s=time.perf_counter() - start, before=_quality(vm.points, vm.tets),
-                        fallback=out.method != "mmg", tets=len(vm.tets))
+                        fallback=out.method != "mmg", tets=len(vm.tets), mesher_s=vm.mesher_seconds)
         return out
 
     volume.mesh_volume, volume.optimize_volume = timed_mesh, timed_opt
@@ -67,13 +79,17 @@ def run_one(name: str, length: float, *, tetgen_opt_limit: float = 10.0) -> dict
     finally:
         volume.mesh_volume, volume.optimize_volume = real_mesh, real_opt
     dih_mmg, re_mmg = _quality(optimised.points, optimised.tets)
-    row = {"demo": name, "refine": model.mesh.refine_length, "tets": captured["tets"],
-           "tetgen_s": captured["tetgen_s"], "mmg_s": captured["mmg_s"],
-           "mmg/tetgen": captured["mmg_s"] / captured["tetgen_s"], "tets_mmg": len(optimised.tets),
-           "dih_tetgen": captured["before"][0], "dih_mmg": dih_mmg, "re_tetgen": captured["before"][1],
-           "re_mmg": re_mmg, "fallback": str(captured["fallback"])}
     options, plc = captured["options"], captured["plc"]
+    below, above = _beyond(optimised.points, optimised.tets, options)
+    row = {"demo": name, "refine": model.mesh.refine_length, "tets": captured["tets"],
+           "tetgen_s": captured["tetgen_s"], "mesher_s": captured["mesher_s"], "mmg_s": captured["mmg_s"],
+           "mmg/mesher": captured["mmg_s"] / captured["mesher_s"], "tets_mmg": len(optimised.tets),
+           "dih_tetgen": captured["before"][0], "dih_mmg": dih_mmg, "n_below": below, "re_tetgen": captured["before"][1],
+           "re_mmg": re_mmg, "n_above": above, "fallback": str(captured["fallback"])}
     limit = tetgen_opt_limit * captured["tetgen_s"]
+    if limit <= 0:
+        row.update(tetgenO_s="-", dih_tetgenO="-", re_tetgenO="-")
+        return row
     start = time.perf_counter()
     try:
         own = volume.tetrahedralize(plc, max_radius_edge=options.max_radius_edge,
@@ -97,6 +113,7 @@ def print_table(rows: list[dict]) -> None:
 
 
 def run(lengths=(100.0, 50.0, 35.0), demos=tuple(DEMOS), *, tetgen_opt_limit: float = 10.0) -> list[dict]:
+    print("load average at start: " + " ".join(f"{x:.2f}" for x in os.getloadavg()), flush=True)
     rows = []
     for length in lengths:
         for name in demos:
@@ -105,6 +122,7 @@ def run(lengths=(100.0, 50.0, 35.0), demos=tuple(DEMOS), *, tetgen_opt_limit: fl
             print(f"  {name} at {row['refine']:g}: {row['tets']} tets, TetGen {row['tetgen_s']:.2f} s, "
                   f"optimisation {row['mmg_s']:.2f} s, TetGen -O {row['tetgenO_s']}", flush=True)
     print_table(rows)
+    print("load average at end: " + " ".join(f"{x:.2f}" for x in os.getloadavg()))
     return rows
 
 
@@ -113,7 +131,7 @@ def main(argv=None) -> int:
     parser.add_argument("--lengths", type=float, nargs="+", default=[100.0, 50.0, 35.0])
     parser.add_argument("--demos", nargs="+", default=list(DEMOS))
     parser.add_argument("--tetgen-opt-limit", type=float, default=10.0,
-                        help="kill TetGen's own optimisation after this many times TetGen's plain time")
+                        help="kill TetGen's own optimisation after this many times TetGen's plain time (0: skip it)")
     args = parser.parse_args(argv)
     run(tuple(args.lengths), tuple(args.demos), tetgen_opt_limit=args.tetgen_opt_limit)
     return 0

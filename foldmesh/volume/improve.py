@@ -31,7 +31,6 @@ import functools
 import numba
 import numpy as np
 
-from foldmesh.geometry.quality import tet_volumes
 
 __all__ = ["tet_scores", "improve_tets", "REPAIR_RADIUS_EDGE"]
 
@@ -356,11 +355,12 @@ def _flip(mesh: _Mesh, t: int) -> bool:
             polygon = _ring_polygon(tets[ring], d, e)
             if polygon is None or any(tuple(sorted((d, e, x))) in mesh.keep_faces for x in polygon):
                 continue
-            groups = np.repeat([[0, 1]], len(polygon) - 2, axis=0).ravel()
-            for triangles in _triangulations(len(polygon)):
-                tris = np.asarray(polygon)[triangles]
-                new = np.column_stack([np.repeat(tris, 2, axis=0), np.tile([d, e], len(tris))])
-                best = _better(mesh, ring, new, best, groups=groups)
+            candidates = np.array(polygon + [d, e], dtype=np.int64)[_ring_candidates(len(polygon))]
+            groups = np.tile(np.array([0, 1], dtype=np.int64), len(polygon) - 2)
+            k, score = _best_replacement(mesh.points, np.ascontiguousarray(tets[ring]), candidates, groups,
+                                         *mesh.bounds)
+            if k >= 0 and score > mesh.scores(ring).min() * (1 + _GAIN) + _GAIN and (best is None or score > best[0]):
+                best = (score, ring, candidates[k])
     if best is None or best[0] <= worst_t * (1 + _GAIN) + _GAIN:
         return False
     _, old, new = best
@@ -369,26 +369,51 @@ def _flip(mesh: _Mesh, t: int) -> bool:
 
 
 def _better(mesh: _Mesh, old: np.ndarray, new: np.ndarray, best, *, groups: np.ndarray):
-    """``(score, old, new)`` if replacing tets ``old`` by ``new`` (oriented here) tiles the same region and scores
-    above both the old tets and ``best``; else ``best``.  ``groups``: the new tets of one group must all have the same
-    sign, those of group 1 the opposite of group 0 (an edge removal's tets on either end of the edge)."""
-    volumes = tet_volumes(mesh.points, new)
-    if np.any(volumes == 0):
-        return best
-    signs = np.sign(volumes) * np.where(groups == 1, -1.0, 1.0)
-    if np.any(signs != signs[0]):
-        return best
-    new = np.where((volumes < 0)[:, None], new[:, [1, 0, 2, 3]], new)
-    total = tet_volumes(mesh.points, mesh.tets[old]).sum()
-    if abs(np.abs(volumes).sum() - total) > _TILE * total:
-        return best
-    probe = np.arange(mesh.count, mesh.count + len(new))  # spare rows, not alive
-    mesh.tets[probe] = new
-    score = mesh.scores(probe).min()
-    old_score = mesh.scores(old).min()
-    if score > old_score * (1 + _GAIN) + _GAIN and (best is None or score > best[0]):
+    """``(score, old, new)`` if replacing tets ``old`` by ``new`` tiles the same region and scores above both the old
+    tets and ``best``; else ``best``.  ``groups``: the new tets of one group must all have the same sign, those of
+    group 1 the opposite of group 0 (an edge removal's tets on either end of the edge)."""
+    new = np.ascontiguousarray(new, dtype=np.int64)
+    score = _replacement_score(mesh.points, np.ascontiguousarray(mesh.tets[old]), new, groups, *mesh.bounds)
+    if score > -np.inf and score > mesh.scores(old).min() * (1 + _GAIN) + _GAIN and (best is None or score > best[0]):
         return score, old, new
     return best
+
+
+@numba.njit(cache=True)
+def _volumes(points, tets):  # pragma: no cover - compiled
+    """Signed volumes of ``tets``."""
+    out = np.empty(len(tets))
+    for k in range(len(tets)):
+        a, b, c, d = tets[k]
+        ax, ay, az = points[b, 0] - points[a, 0], points[b, 1] - points[a, 1], points[b, 2] - points[a, 2]
+        bx, by, bz = points[c, 0] - points[a, 0], points[c, 1] - points[a, 1], points[c, 2] - points[a, 2]
+        cx, cy, cz = points[d, 0] - points[a, 0], points[d, 1] - points[a, 1], points[d, 2] - points[a, 2]
+        out[k] = (ax * (by * cz - bz * cy) + ay * (bz * cx - bx * cz) + az * (bx * cy - by * cx)) / 6.0
+    return out
+
+
+@numba.njit(cache=True)
+def _replacement_score(points, old, new, groups, min_dihedral, max_radius_edge):  # pragma: no cover - compiled
+    """Worst score of ``new`` (reoriented in place to positive) if it tiles the region of ``old`` with the signs
+    ``groups`` asks for (see :func:`_better`); ``-inf`` otherwise."""
+    volumes = _volumes(points, new)
+    reference = 0.0
+    total_new = 0.0
+    for k in range(len(new)):
+        if volumes[k] == 0.0:
+            return -np.inf
+        sign = np.sign(volumes[k]) * (-1.0 if groups[k] == 1 else 1.0)
+        if k == 0:
+            reference = sign
+        elif sign != reference:
+            return -np.inf
+        total_new += abs(volumes[k])
+        if volumes[k] < 0:
+            new[k, 0], new[k, 1] = new[k, 1], new[k, 0]
+    total = _volumes(points, old).sum()
+    if abs(total_new - total) > _TILE * total:
+        return -np.inf
+    return _scores(points, new, np.arange(len(new)), min_dihedral, max_radius_edge).min()
 
 
 def _insert(mesh: _Mesh, t: int) -> bool:
@@ -474,8 +499,8 @@ def _place(mesh: _Mesh, cavity: np.ndarray, boundary: np.ndarray, starts: list):
     if not np.isfinite(best_score):
         return None
     mesh.points[v] = best
-    total = tet_volumes(mesh.points, mesh.tets[cavity]).sum()
-    if abs(tet_volumes(mesh.points, mesh.tets[probe]).sum() - total) > _TILE * total:
+    total = _volumes(mesh.points, mesh.tets[cavity]).sum()
+    if abs(_volumes(mesh.points, mesh.tets[probe]).sum() - total) > _TILE * total:
         return None
     return best_score, best
 
@@ -502,12 +527,26 @@ def _ring_polygon(ring_tets: np.ndarray, d: int, e: int):
 
 
 @functools.lru_cache(maxsize=None)
-def _triangulations(m: int) -> tuple[np.ndarray, ...]:
-    """Every triangulation of a convex polygon of ``m`` corners, each as (m - 2, 3) corner indices."""
+def _ring_candidates(m: int) -> np.ndarray:
+    """The edge removals of a ring of ``m`` vertices: (T, 2 (m - 2), 4) indices into ``polygon + [d, e]``, one row
+    of tets per triangulation of the polygon (each triangle joined to ``d`` then to ``e``)."""
 
     def within(i: int, j: int) -> list[list[tuple[int, int, int]]]:
         if j - i < 2:
             return [[]]
         return [[(i, k, j)] + left + right for k in range(i + 1, j) for left in within(i, k) for right in within(k, j)]
 
-    return tuple(np.array(t, dtype=np.int64) for t in within(0, m - 1))
+    return np.array([[[*tri, end] for tri in triangles for end in (m, m + 1)] for triangles in within(0, m - 1)],
+                    dtype=np.int64)
+
+
+@numba.njit(cache=True)
+def _best_replacement(points, old, candidates, groups, min_dihedral, max_radius_edge):  # pragma: no cover - compiled
+    """Index and worst score of the best of ``candidates`` (each reoriented in place) that tiles ``old``; -1 if
+    none does."""
+    best, best_score = -1, -np.inf
+    for k in range(len(candidates)):
+        score = _replacement_score(points, old, candidates[k], groups, min_dihedral, max_radius_edge)
+        if score > best_score:
+            best, best_score = k, score
+    return best, best_score

@@ -177,6 +177,33 @@ def _mmg_region(vm: _Region, region: np.ndarray, fixed: np.ndarray, segments: np
     Returns the whole mesh: points (the input's, then MMG's new vertices), tets (those outside the region, then
     MMG's) and their compartments.  Raises MeshingError if MMG moved or lost a vertex it had to keep.
     """
+    # Centred, like TetGen's input: MMG rescales to a unit box, and offsets waste digits.
+    center = 0.5 * (vm.points.min(axis=0) + vm.points.max(axis=0))
+    inputs, ids = _mmg_inputs(vm, region, fixed, segments, center)
+    if isolate:
+        out = run_worker("foldmesh.volume.mmg_worker", inputs, mesher="MMG", hint=(
+            'use [mesh] optimize = "none" (or "tetgen") to keep TetGen\'s mesh'))
+    else:
+        out = mmg_worker.run(**inputs)
+    out_points = out["points"] + center
+    required = inputs["required"]
+    found = _match(vm.points[ids[required]], out_points)
+    if np.any(found < 0):
+        raise MeshingError(f"MMG lost or moved {int(np.sum(found < 0))} of the {len(required)} vertices it had to "
+                           "keep")
+    # MMG's vertices -> global ids: kept ones go back to their own id (and exact coordinates), new ones follow.
+    to_global = np.full(len(out_points), -1, dtype=np.int64)
+    to_global[found] = ids[required]
+    new = np.flatnonzero(to_global < 0)
+    to_global[new] = len(vm.points) + np.arange(len(new))
+    points = np.vstack([vm.points, out_points[new]])
+    tets = np.vstack([vm.tets[~region], to_global[out["tets"]]])
+    return points, tets, np.concatenate([vm.refs[~region], out["refs"]])
+
+
+def _mmg_inputs(vm: _Region, region: np.ndarray, fixed: np.ndarray, segments: np.ndarray,
+                center: np.ndarray) -> tuple[dict, np.ndarray]:
+    """MMG's input for the tets of ``region`` (local vertex ids) and the global id of each local vertex."""
     sub = vm.tets[region]
     ids = np.unique(sub)  # local vertex k is global ids[k]
     local = np.searchsorted(ids, sub)
@@ -196,30 +223,10 @@ def _mmg_region(vm: _Region, region: np.ndarray, fixed: np.ndarray, segments: np
     required = np.unique(np.concatenate([triangles.ravel(), np.flatnonzero(kept[ids]), seg_local.ravel()]))
     edges = np.unique(np.sort(np.vstack([triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [2, 0]],
                                          seg_local]), axis=1), axis=0)
-    # Centred, like TetGen's input: MMG rescales to a unit box, and offsets waste digits.
-    center = 0.5 * (vm.points.min(axis=0) + vm.points.max(axis=0))
-    refs = vm.refs
-    inputs = {"points": vm.points[ids] - center, "tets": local, "refs": refs[region], "faces": triangles,
+    inputs = {"points": vm.points[ids] - center, "tets": local, "refs": vm.refs[region], "faces": triangles,
               "markers": markers, "edges": edges, "required": required,
               "frozen": _tets_on_edges(local, len(ids), seg_local)}
-    if isolate:
-        out = run_worker("foldmesh.volume.mmg_worker", inputs, mesher="MMG", hint=(
-            'use [mesh] optimize = "none" (or "tetgen") to keep TetGen\'s mesh'))
-    else:
-        out = mmg_worker.run(**inputs)
-    out_points = out["points"] + center
-    found = _match(vm.points[ids[required]], out_points)
-    if np.any(found < 0):
-        raise MeshingError(f"MMG lost or moved {int(np.sum(found < 0))} of the {len(required)} vertices it had to "
-                           "keep")
-    # MMG's vertices -> global ids: kept ones go back to their own id (and exact coordinates), new ones follow.
-    to_global = np.full(len(out_points), -1, dtype=np.int64)
-    to_global[found] = ids[required]
-    new = np.flatnonzero(to_global < 0)
-    to_global[new] = len(vm.points) + np.arange(len(new))
-    points = np.vstack([vm.points, out_points[new]])
-    tets = np.vstack([vm.tets[~region], to_global[out["tets"]]])
-    return points, tets, np.concatenate([refs[~region], out["refs"]])
+    return inputs, ids
 
 
 def _tets_on_edges(tets: np.ndarray, n: int, segments: np.ndarray) -> np.ndarray:
@@ -272,7 +279,8 @@ def _check(vm: VolumeMesh, refs: np.ndarray, points: np.ndarray, tets: np.ndarra
             != len(boundary):
         raise MeshingError("the optimised mesh has compartment interfaces or hull faces that are not marked triangles")
     if len(segments):
-        edges = np.sort(tets[:, TET_EDGES].reshape(-1, 2), axis=1)
+        near = tets[np.isin(tets, segments).any(axis=1)]  # the tets at a well node (all edges: 1.3 s at 370k tets)
+        edges = np.sort(near[:, TET_EDGES].reshape(-1, 2), axis=1)
         have = np.unique(edges[:, 0] * len(points) + edges[:, 1])
         seg = np.sort(segments, axis=1)
         if not np.all(np.isin(seg[:, 0] * len(points) + seg[:, 1], have)):
