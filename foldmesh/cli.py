@@ -105,6 +105,9 @@ def _add_common(parser: argparse.ArgumentParser, *, output_required: bool = True
                         help="override the model's [mesh] max_elements: the largest estimated mesh (tetrahedra + "
                              "surface triangles + well nodes) a run may start")
     parser.add_argument("--optimize", choices=OPTIMIZERS, help="override the model's [mesh] optimize")
+    parser.add_argument("--radius-edge-bound", type=float, metavar="R",
+                        help="override the model's [mesh] radius_edge_bound: the largest radius-edge ratio the final "
+                             "mesh must meet (default max(2, max_radius_edge))")
     parser.add_argument("--format", action="append", metavar="FMT",
                         help="export format(s), repeatable or comma-separated, overriding [export] formats: "
                              "exodus, gmsh, ogs, stl, obj (mesh.vtu, surfaces.vtu and summary.json always)")
@@ -123,6 +126,8 @@ def _overridden(model, args):
         options["max_elements"] = args.max_elements
     if getattr(args, "optimize", None):
         options["optimize"] = args.optimize
+    if getattr(args, "radius_edge_bound", None) is not None:
+        options["radius_edge_bound"] = args.radius_edge_bound
     if options:
         model = replace(model, mesh=replace(model.mesh, **options))
     if getattr(args, "format", None):

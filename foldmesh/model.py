@@ -91,6 +91,9 @@ MAX_MIN_ANGLE = 34.0
 MIN_RADIUS_EDGE = 0.62
 #: No tetrahedron has all dihedral angles above the regular one's arccos(1/3) ~ 70.53 degrees.
 MAX_MIN_DIHEDRAL = 70.0
+#: ``[mesh] radius_edge_bound`` when not given (with max_radius_edge above it, that): TetGen's own meshes reach
+#: 1.8-2.1 next to preserved surfaces whatever its target, and the optimisation meets 2 on the demos.
+DEFAULT_RADIUS_EDGE_BOUND = 2.0
 #: Material ids are written as int32 (``MaterialIDs``).
 MAX_MATERIAL_ID = 2**31 - 1
 #: Default ``[mesh] max_elements``: tetrahedra + surface triangles + well nodes a run may plan (about 10 GB and an
@@ -289,7 +292,14 @@ class MeshOptions:
         Element optimisation after TetGen (see :mod:`foldmesh.volume.optimization`).
     min_dihedral : float
         Smallest dihedral angle asked for, degrees, in (0, 70]; reported in
-        summary.json ``quality.bounds_met`` together with ``max_radius_edge``.
+        summary.json ``quality.bounds_met`` together with the radius-edge bound.
+    radius_edge_bound : float, optional
+        Largest radius-edge ratio the final mesh must meet (what
+        ``quality.bounds_met.max_radius_edge`` reports against, what the
+        optimisation aims at and what the CLI warns about); at least
+        ``max_radius_edge``.  By default max(2, ``max_radius_edge``)
+        (:attr:`final_radius_edge_bound`): ``max_radius_edge`` is TetGen's
+        refinement target, which it cannot reach next to preserved surfaces.
     """
 
     refine_length: float = 50.0
@@ -301,6 +311,14 @@ class MeshOptions:
     max_elements: int = MAX_ELEMENTS
     optimize: Optimizer = "mmg"
     min_dihedral: float = 10.0
+    radius_edge_bound: float | None = None
+
+    @property
+    def final_radius_edge_bound(self) -> float:
+        """``radius_edge_bound``, or by default max(:data:`DEFAULT_RADIUS_EDGE_BOUND`, ``max_radius_edge``)."""
+        if self.radius_edge_bound is not None:
+            return self.radius_edge_bound
+        return max(DEFAULT_RADIUS_EDGE_BOUND, self.max_radius_edge)
 
     def __post_init__(self) -> None:
         label = "[mesh]"
@@ -323,6 +341,14 @@ class MeshOptions:
             raise _fail(label, "min_dihedral", self.min_dihedral, f"must lie in (0, {MAX_MIN_DIHEDRAL:g}] degrees (the "
                         "regular tetrahedron's is 70.53); 10 is reached on the demos")
         _set(self, min_dihedral=dihedral)
+        if self.radius_edge_bound is not None:
+            bound = _number(label, "radius_edge_bound", self.radius_edge_bound)
+            if not (np.isfinite(bound) and bound > MIN_RADIUS_EDGE and bound >= radius_edge):
+                raise _fail(label, "radius_edge_bound", self.radius_edge_bound, f"must be finite, above "
+                            f"{MIN_RADIUS_EDGE} and at least max_radius_edge = {radius_edge:g} (TetGen's target; the "
+                            f"final mesh cannot be better than it is asked to be); leave it out for "
+                            f"max({DEFAULT_RADIUS_EDGE_BOUND:g}, max_radius_edge)")
+            _set(self, radius_edge_bound=bound)
 
 
 def _count(label: str, key: str, value) -> int:

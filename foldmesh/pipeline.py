@@ -172,7 +172,7 @@ def mesh(model: Model, *, progress: Progress | None = None, isolate: bool = True
         regions = volume.find_regions(tetra, units, assembled.names, origin=origin)
     with timer.stage("quality", "measuring element quality"):
         quality, volumes = measure_quality(tetra.points, tetra.tets, min_dihedral=model.mesh.min_dihedral,
-                                           max_radius_edge=model.mesh.max_radius_edge)
+                                           max_radius_edge=model.mesh.final_radius_edge_bound)
         checks = assembled.checks + volume.check_volume(volumes, box, tol, mesher=model.mesh.mesher)
         wells_report = volume.well_report(assembled.well_ids, network.wells.counts, tetra.points, tetra.tets,
                                           assembled.plc, tol)

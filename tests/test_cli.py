@@ -14,6 +14,7 @@ import pytest
 
 from foldmesh import cli
 from foldmesh.cli import main
+from foldmesh.geometry.quality import radius_edge_ratio
 
 BOX = "[0, 0, -1000, 2000, 1500, 0]"
 
@@ -287,9 +288,10 @@ def test_progress_goes_to_stderr_and_results_to_stdout(tmp_path, capsys, monkeyp
     assert any(line.startswith("radius-edge ratio max ") and line.endswith(" s") for line in lines)
     # The model leaves the space above its horizon unseeded: that warning is on stderr, in one line.
     warning = [line for line in err.splitlines() if line.startswith("warning: ")]
-    # Then one line per quality bound missed (TetGen's default radius-edge 1.2 is, next to the surfaces).
+    # Then one line per quality bound missed: none by default (the radius-edge bound is 2, not TetGen's 1.2).
     assert warning == [f"warning: {w}" for w in summary["warnings"] + cli.bound_warnings(summary)]
-    assert "unit_2, bounded by" in warning[0] and "max radius-edge ratio bound 1.2 missed" in warning[-1]
+    assert "unit_2, bounded by" in warning[0] and not any("radius-edge" in w for w in warning)
+    assert summary["quality"]["bounds_met"]["max_radius_edge"]["bound"] == 2.0
     # -q silences the progress only: the results and the warning are still printed.
     assert main(["mesh", str(model), "-o", str(out_dir), "-q"]) == 0
     quiet_out, quiet_err = capsys.readouterr()
@@ -319,6 +321,34 @@ def test_bound_warnings_name_each_missed_bound():
     assert [line.split(" bound")[0] for line in cli.bound_warnings(both)] == ["min dihedral angle",
                                                                               "max radius-edge ratio"]
     assert cli.bound_warnings({"quality": {}}) == []
+
+
+@pytest.mark.slow
+def test_a_radius_edge_bound_below_what_the_mesh_reaches_is_reported_missed(tmp_path, capsys):
+    """--radius-edge-bound 1.5 on the demo: the optimisation aims at it but misses it next to the surfaces;
+    summary.json's bounds_met reports the bound used and how many tets are above it, and the CLI warns with the
+    count.  (The default run has no radius-edge warning: test_progress_goes_to_stderr_and_results_to_stdout.)"""
+    out = tmp_path / "out"
+    demo = ["demo", "-q", "--refine-length", "150", "--points", "800"]
+    assert main([*demo, "-o", str(out), "--radius-edge-bound", "1.5"]) == 0
+    _, err = capsys.readouterr()
+    summary = json.loads((out / "summary.json").read_text())
+    ratio = radius_edge_ratio(*_mesh_arrays(out / "mesh.vtu"))
+    bound = summary["quality"]["bounds_met"]["max_radius_edge"]
+    assert summary["model"]["mesh"]["radius_edge_bound"] == 1.5 and bound["bound"] == 1.5
+    assert bound["beyond"] == int((ratio > 1.5).sum()) > 0 and not bound["met"]
+    assert bound["worst"] == pytest.approx(ratio.max(), rel=1e-9)
+    assert (f"warning: max radius-edge ratio bound 1.5 missed: worst {bound['worst']:.3g}, {bound['beyond']} "
+            "tetrahedra above it") in err
+    # Below TetGen's own target it is refused with the fix named, before any meshing.
+    assert main([*demo, "-o", str(tmp_path / "out2"), "--radius-edge-bound", "1.1"]) == 2
+    assert "radius_edge_bound = 1.1: must be finite, above 0.62 and at least max_radius_edge = 1.2" in \
+        capsys.readouterr().err
+
+
+def _mesh_arrays(path):
+    mesh = meshio.read(path)
+    return mesh.points, mesh.cells_dict["tetra"].astype(np.int64)
 
 
 def test_unknown_optimize_value_is_refused(tmp_path, capsys):

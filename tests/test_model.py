@@ -180,11 +180,26 @@ def test_replace_runs_the_same_validation():
         ({"max_volume": 0}, r"max_volume = 0: must be a positive volume \(model units cubed\)"),
         ({"max_volume": -1.0}, "max_volume = -1.0: must be a positive volume"),
         ({"preserve_surfaces": "yes"}, "preserve_surfaces = 'yes': must be true or false"),
+        ({"radius_edge_bound": 1.1}, "radius_edge_bound = 1.1: must be finite, above 0.62 and at least "
+                                     "max_radius_edge = 1.2"),
+        ({"radius_edge_bound": 0.6, "max_radius_edge": 0.62}, "radius_edge_bound = 0.6: must be finite, above 0.62"),
+        ({"radius_edge_bound": np.inf}, "radius_edge_bound = inf: must be finite"),
+        ({"radius_edge_bound": "2"}, "radius_edge_bound = '2': must be a number"),
     ],
 )
 def test_mesh_options_are_checked(options, match):
     with pytest.raises(ModelError, match=match):
         MeshOptions(**options)
+
+
+def test_radius_edge_bound_defaults_to_two_or_tetgens_target():
+    """The bound the final mesh must meet: 2 by default, TetGen's own target when that is larger, or as given."""
+    assert MeshOptions().final_radius_edge_bound == 2.0 and MeshOptions().radius_edge_bound is None
+    assert MeshOptions(max_radius_edge=2.5).final_radius_edge_bound == 2.5
+    given = MeshOptions(radius_edge_bound=np.int64(3))
+    assert given.final_radius_edge_bound == 3.0 and type(given.radius_edge_bound) is float
+    # The default follows max_radius_edge when only that changes.
+    assert replace(MeshOptions(), max_radius_edge=2.2).final_radius_edge_bound == 2.2
 
 
 def test_mesh_options_normalise_numbers():

@@ -197,7 +197,8 @@ def write_model(model: Model, directory) -> Path:
     m = model.mesh
     lines.append(f"[mesh]\nrefine_length = {m.refine_length}\nmin_angle = {m.min_angle}\n"
                  f'max_radius_edge = {m.max_radius_edge}\nmesher = "{m.mesher}"\noptimize = "{m.optimize}"\n'
-                 f"min_dihedral = {m.min_dihedral}\n")
+                 f"min_dihedral = {m.min_dihedral}\n"
+                 + (f"radius_edge_bound = {m.radius_edge_bound}\n" if m.radius_edge_bound is not None else ""))
     for s in model.surfaces:
         path = directory / "data" / f"{s.name}.xyz"
         np.savetxt(path, s.data.points, fmt="%.17g", header="x y z", comments="")

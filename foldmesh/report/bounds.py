@@ -2,8 +2,10 @@
 
 When ``summary.json`` already holds ``quality.bounds_met`` (written by the
 meshing run), the report shows it as written; otherwise the bounds of
-``[mesh]`` (``max_radius_edge``, ``min_angle`` of the surface triangles,
-``max_volume``) are compared with the full mesh here.
+``[mesh]`` (``radius_edge_bound``: by default max(2, ``max_radius_edge``),
+``min_angle`` of the surface triangles, ``max_volume``) are compared with the
+full mesh here.  ``max_radius_edge`` itself is TetGen's refinement target, not
+a bound on the final mesh.
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ import numpy as np
 
 from foldmesh.datatypes import TetMesh
 from foldmesh.geometry.sizing import max_tet_volume
+from foldmesh.model import DEFAULT_RADIUS_EDGE_BOUND
 
 __all__ = ["quality_bounds", "triangle_min_angles"]
 
@@ -48,10 +51,12 @@ def quality_bounds(options: dict, mesh: TetMesh, quality: dict[str, np.ndarray],
         # As the meshing run wrote them (foldmesh.geometry.quality.bounds_met), then the bounds it does not write.
         rows = [_written_row(_LABELS.get(name, (name, "–"))[0], value, _LABELS.get(name, (name, "–"))[1])
                 for name, value in written.items() if name != "all_met"]
-    ratio = options.get("max_radius_edge")
+    ratio = options.get("radius_edge_bound")
+    if ratio is None and options.get("max_radius_edge") is not None:  # a summary.json from before radius_edge_bound
+        ratio = max(DEFAULT_RADIUS_EDGE_BOUND, options["max_radius_edge"])
     if ratio is not None and not (written and "max_radius_edge" in written):
         r = quality["radius_edge_ratio"]
-        rows.append(_row("radius-edge ratio R / L_min of the tetrahedra, at most", "–", ratio, float(r.max()),
+        rows.append(_row(_LABELS["max_radius_edge"][0], "–", ratio, float(r.max()),
                          int(np.count_nonzero(r > ratio * (1 + 1e-9)))))
     angle = options.get("min_angle")
     if angle is not None and len(mesh.faces):
@@ -73,7 +78,7 @@ def _row(bound: str, unit: str, asked: float, measured: float, worse: int) -> di
 
 
 #: ``quality.bounds_met`` key -> (row label, unit).
-_LABELS = {"max_radius_edge": ("radius-edge ratio R / L_min of the tetrahedra, at most", "–"),
+_LABELS = {"max_radius_edge": ("radius-edge ratio R / L_min of the tetrahedra, at most (radius_edge_bound)", "–"),
            "min_dihedral_deg": ("smallest dihedral angle of the tetrahedra, at least", "°")}
 
 

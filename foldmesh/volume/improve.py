@@ -32,12 +32,7 @@ import numba
 import numpy as np
 
 
-__all__ = ["tet_scores", "improve_tets", "REPAIR_RADIUS_EDGE"]
-
-#: Radius-edge ratio the repair settles for when ``max_radius_edge`` asks for less: TetGen's own bound (1.2 by
-#: default) holds only away from the preserved facets (TetGen's own meshes reach 1.8-2.1 next to them), and
-#: aiming below 2 next to them trades dihedral angles for ratio.  The bound asked for is still reported.
-REPAIR_RADIUS_EDGE = 2.0
+__all__ = ["tet_scores", "improve_tets"]
 
 #: Relative gain of the worst score around a vertex below which a move is not worth it (round-off of the scores).
 _GAIN = 1e-9
@@ -207,7 +202,7 @@ def improve_tets(points: np.ndarray, tets: np.ndarray, refs: np.ndarray, free: n
     free : (n,) bool
         Vertices that may move or vanish.
     min_dihedral, max_radius_edge : float
-        The bounds, degrees and ratio (the ratio aimed at is at least :data:`REPAIR_RADIUS_EDGE`).
+        The bounds aimed at, degrees and ratio (``[mesh] min_dihedral`` and ``radius_edge_bound``).
     keep_faces : (k, 3) int
         Triangles no flip may remove (the marked faces).
     keep_edges : (e, 2) int
@@ -222,7 +217,7 @@ def improve_tets(points: np.ndarray, tets: np.ndarray, refs: np.ndarray, free: n
     tets : (m', 4) int
     refs : (m',) int
     """
-    mesh = _Mesh(points, tets, refs, free, keep_faces, keep_edges, min_dihedral, max(max_radius_edge, REPAIR_RADIUS_EDGE))
+    mesh = _Mesh(points, tets, refs, free, keep_faces, keep_edges, min_dihedral, max_radius_edge)
     for _ in range(passes):
         score = mesh.scores(np.arange(mesh.count))
         bad = np.flatnonzero(mesh.alive[:mesh.count] & (score < 1.0))

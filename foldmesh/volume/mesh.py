@@ -50,4 +50,4 @@ def optimize_volume(volume_mesh, plc: PLC, options: MeshOptions, *, isolate: boo
     """Stage 8b for a model: ``[mesh] optimize`` on a TetGen mesh (fTetWild's meshes are left as they are)."""
     method = options.optimize if options.mesher == "tetgen" else "none"
     return optimize(volume_mesh, plc, method=method, min_dihedral=options.min_dihedral,
-                    max_radius_edge=options.max_radius_edge, isolate=isolate)
+                    radius_edge_bound=options.final_radius_edge_bound, isolate=isolate)

@@ -34,7 +34,7 @@ from foldmesh.tol import OPTIMIZED_VOLUME, VERTEX_SLACK
 from foldmesh.volume import mmg_worker
 from foldmesh.volume.checks import TET_EDGES
 from foldmesh.volume.child import run_worker
-from foldmesh.volume.improve import REPAIR_RADIUS_EDGE, improve_tets, tet_scores
+from foldmesh.volume.improve import improve_tets, tet_scores
 from foldmesh.volume.volume_mesh import VolumeMesh
 
 __all__ = ["optimize", "Optimized", "OPTIMIZERS", "face_pairs"]
@@ -72,7 +72,7 @@ class Optimized:
     warnings: list = field(default_factory=list)
 
 
-def optimize(volume_mesh: VolumeMesh, plc: PLC, *, method: str, min_dihedral: float, max_radius_edge: float,
+def optimize(volume_mesh: VolumeMesh, plc: PLC, *, method: str, min_dihedral: float, radius_edge_bound: float,
              isolate: bool = True) -> Optimized:
     """Improve the tetrahedra of a TetGen mesh without touching its marked faces, interfaces or wells.
 
@@ -83,8 +83,9 @@ def optimize(volume_mesh: VolumeMesh, plc: PLC, *, method: str, min_dihedral: fl
     plc : PLC
         The meshed PLC (local coordinates); its vertices and well segments are kept.
     method : {"mmg", "tetgen", "none"}
-    min_dihedral, max_radius_edge : float
-        The bounds the local repair aims at (degrees, ratio).
+    min_dihedral, radius_edge_bound : float
+        The bounds the final mesh must meet, which MMG's region and the local repair aim at (degrees, ratio:
+        ``[mesh] min_dihedral`` and ``radius_edge_bound``).
     isolate : bool
         Run MMG in a child process.
 
@@ -95,8 +96,7 @@ def optimize(volume_mesh: VolumeMesh, plc: PLC, *, method: str, min_dihedral: fl
     if method != "mmg":
         return Optimized(volume_mesh, method)
     try:
-        improved = _mmg(volume_mesh, plc, min_dihedral=min_dihedral, max_radius_edge=max_radius_edge,
-                        isolate=isolate)
+        improved = _mmg(volume_mesh, plc, min_dihedral=min_dihedral, aim=radius_edge_bound, isolate=isolate)
     except MeshingError as exc:
         warning = f"MMG optimisation refused, TetGen's mesh kept: {exc}"
         log.warning(warning)
@@ -104,7 +104,7 @@ def optimize(volume_mesh: VolumeMesh, plc: PLC, *, method: str, min_dihedral: fl
     return Optimized(improved, "mmg")
 
 
-def _mmg(vm: VolumeMesh, plc: PLC, *, min_dihedral: float, max_radius_edge: float, isolate: bool) -> VolumeMesh:
+def _mmg(vm: VolumeMesh, plc: PLC, *, min_dihedral: float, aim: float, isolate: bool) -> VolumeMesh:
     """MMG on the region around the poor tets, then the local repair, checked; raises MeshingError if refused."""
     n = len(plc.vertices)
     faces = vm.faces
@@ -114,7 +114,6 @@ def _mmg(vm: VolumeMesh, plc: PLC, *, min_dihedral: float, max_radius_edge: floa
     fixed[faces.ravel()] = True
     fixed[segments.ravel()] = True
     refs = np.round(vm.attributes).astype(np.int64)
-    aim = max(max_radius_edge, REPAIR_RADIUS_EDGE)
     points, tets, out_refs = vm.points, vm.tets, refs
     scores = tet_scores(points, tets, min_dihedral=min_dihedral, max_radius_edge=aim)
     worst = scores.min(initial=np.inf)
@@ -127,7 +126,7 @@ def _mmg(vm: VolumeMesh, plc: PLC, *, min_dihedral: float, max_radius_edge: floa
         free = np.ones(len(new_points), dtype=bool)
         free[:len(fixed)] = ~fixed
         new_points, new_tets, new_refs = improve_tets(new_points, new_tets, new_refs, free, min_dihedral=min_dihedral,
-                                                      max_radius_edge=max_radius_edge, keep_faces=faces,
+                                                      max_radius_edge=aim, keep_faces=faces,
                                                       keep_edges=segments)
         new_scores = tet_scores(new_points, new_tets, min_dihedral=min_dihedral, max_radius_edge=aim)
         if new_scores.min(initial=np.inf) < worst:  # each pass is kept only if its worst tet is no worse

@@ -221,9 +221,9 @@ def test_single_report_has_misfit_bounds_and_the_view(compared, tmp_path):
     # Bounds asked vs met, against the summary's own numbers.
     bounds = next(t for t in parser.tables if t["caption"].startswith("Quality bounds"))
     ratio = next(r for r in bounds["rows"] if r and r[0][0].startswith("radius-edge ratio"))
-    assert float(ratio[3][0]) == summary["model"]["mesh"]["max_radius_edge"]
+    assert float(ratio[3][0]) == summary["model"]["mesh"]["radius_edge_bound"]
     assert float(ratio[4][0]) == pytest.approx(summary["quality"]["radius_edge_ratio"]["max"], rel=1e-5)
-    met = summary["quality"]["radius_edge_ratio"]["max"] <= summary["model"]["mesh"]["max_radius_edge"]
+    met = summary["quality"]["radius_edge_ratio"]["max"] <= summary["model"]["mesh"]["radius_edge_bound"]
     assert ratio[6] == ("met" if met else "MISSED", "pass" if met else "fail")
     _check_units_and_legends(page)
 

@@ -63,7 +63,7 @@ def meshed():
     below = plc.vertices[plc.segments].max(axis=1)[:, 2] < 0.8
     plc = PLC(plc.vertices, plc.triangles, plc.markers, plc.segments[below])
     tetra = tetrahedralize(plc, max_volume=0.01)
-    return plc, tetra, optimize(tetra, plc, method="mmg", min_dihedral=10.0, max_radius_edge=1.2)
+    return plc, tetra, optimize(tetra, plc, method="mmg", min_dihedral=10.0, radius_edge_bound=2.0)
 
 
 def test_tetgen_leaves_slivers_that_mmg_removes(meshed):
@@ -108,7 +108,7 @@ def test_marked_triangles_compartments_and_wells_are_kept(meshed):
 
 def test_same_input_gives_the_same_mesh(meshed):
     plc, tetra, result = meshed
-    again = optimize(tetra, plc, method="mmg", min_dihedral=10.0, max_radius_edge=1.2, isolate=False)
+    again = optimize(tetra, plc, method="mmg", min_dihedral=10.0, radius_edge_bound=2.0, isolate=False)
     np.testing.assert_array_equal(again.mesh.points, result.mesh.points)
     np.testing.assert_array_equal(again.mesh.tets, result.mesh.tets)
 
@@ -132,7 +132,7 @@ def test_a_single_lost_or_moved_marked_triangle_is_refused(meshed, damage, monke
         return points, tets, refs
 
     monkeypatch.setattr(optimization, "improve_tets", broken)
-    result = optimize(tetra, plc, method="mmg", min_dihedral=10.0, max_radius_edge=1.2, isolate=False)
+    result = optimize(tetra, plc, method="mmg", min_dihedral=10.0, radius_edge_bound=2.0, isolate=False)
     assert result.method == "none (fallback)" and result.mesh is tetra
     assert len(result.warnings) == 1 and "TetGen's mesh kept" in result.warnings[0]
     assert ("moved" if damage == "moved" else "no longer faces") in result.warnings[0]
@@ -167,7 +167,7 @@ def _flip_one_marked_triangle(points, tets, faces):
 def test_method_none_and_tetgen_return_the_mesh_unchanged(meshed):
     plc, tetra, _ = meshed
     for method in ("none", "tetgen"):
-        result = optimize(tetra, plc, method=method, min_dihedral=10.0, max_radius_edge=1.2)
+        result = optimize(tetra, plc, method=method, min_dihedral=10.0, radius_edge_bound=2.0)
         assert result.mesh is tetra and result.method == method
 
 
