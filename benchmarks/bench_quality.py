@@ -84,8 +84,8 @@ def run_one(name: str, length: float, *, tetgen_opt_limit: float = 10.0) -> dict
     row = {"demo": name, "refine": model.mesh.refine_length, "tets": captured["tets"],
            "tetgen_s": captured["tetgen_s"], "mesher_s": captured["mesher_s"], "mmg_s": captured["mmg_s"],
            "mmg/mesher": captured["mmg_s"] / captured["mesher_s"], "tets_mmg": len(optimised.tets),
-           "dih_tetgen": captured["before"][0], "dih_mmg": dih_mmg, "n_below": below, "re_tetgen": captured["before"][1],
-           "re_mmg": re_mmg, "n_above": above, "fallback": str(captured["fallback"])}
+           "dih_tetgen": captured["before"][0], "dih_mmg": dih_mmg, "n_below": below,
+           "re_tetgen": captured["before"][1], "re_mmg": re_mmg, "n_above": above, "fallback": str(captured["fallback"])}
     limit = tetgen_opt_limit * captured["tetgen_s"]
     if limit <= 0:
         row.update(tetgenO_s="-", dih_tetgenO="-", re_tetgenO="-")

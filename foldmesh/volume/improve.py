@@ -1,26 +1,32 @@
-"""Local repair of the tetrahedra that miss a quality bound: smoothing and collapse of free vertices.
+"""Local repair of the tetrahedra that miss a quality bound: flips, smoothing, collapse and vertex insertion.
 
 MMG removes the slivers TetGen leaves next to preserved facets, but measures
 quality its own way: it leaves caps (a free vertex close to a face, radius-edge
 ratio up to ~7) that a radius-edge bound forbids.  This pass works on the
 tetrahedra whose score ``min(min dihedral / bound, radius-edge bound / ratio)``
-is below 1, and only moves or removes free vertices (not on a marked surface,
-not a PLC vertex, not a well node), so no surface triangle, interface or well
-edge changes:
+is below 1, and only moves, removes or adds free vertices (not on a marked
+surface, not a PLC vertex, not a well node), so no surface triangle, interface
+or well edge changes:
 
 * smoothing: a free vertex moves towards the centroid of its neighbours, or
   towards the apex that would make its worst tetrahedron regular;
 * collapse: the vertex is merged into one of its neighbours (the tetrahedra
   holding both vanish, the others take the neighbour in its place);
 * flips: two tetrahedra on a face become three around a new edge (2-3), or
-  three around an edge become two (3-2), when the removed face is not a
-  marked triangle and the removed edge not a well segment; this reaches the
-  tetrahedra whose four corners are all fixed.
+  the 3 to :data:`_MAX_RING` tetrahedra around an edge are replaced by the
+  best triangulation of the ring of vertices around it (edge removal: 3-2,
+  4-4, 5-6, ...), when no removed face is a marked triangle and the removed
+  edge is not a well segment;
+* insertion: a new free vertex in a cavity (the tetrahedron, it and a face
+  neighbour, or the tetrahedra around one of its edges: an edge split), joined
+  to the cavity's boundary faces and placed where the worst new tetrahedron is
+  best (compass search).
+Flips and insertion reach the tetrahedra whose four corners are all fixed.
 
-A move is kept only when every tetrahedron around the vertex stays positive
-and the worst score around it rises, so the pass never makes the mesh worse
-and the volume of every compartment is unchanged (its tetrahedra still tile
-the same star).  The loop runs over the few bad tetrahedra only (hundreds in
+A move is kept only when every tetrahedron it makes is positive, they tile
+the region of the ones they replace, and the worst score there rises, so the
+pass never makes the mesh worse and the volume of every compartment is
+unchanged.  The loop runs over the few bad tetrahedra only (hundreds in
 ~10^5), each step on the ~20 tetrahedra around one vertex.
 """
 
@@ -30,7 +36,6 @@ import functools
 
 import numba
 import numpy as np
-
 
 __all__ = ["tet_scores", "improve_tets"]
 

@@ -1,13 +1,15 @@
 """Stage 8b: element quality after TetGen — MMG3D's optimisation, then a local repair, every marked entity kept.
 
 TetGen with preserved facets leaves slivers next to them (min dihedral
-~1.5-2°).  ``method = "mmg"`` runs ``mmg3d -optim -nosurf -opnbdy`` (the
-``mmgpy`` wheel, in a child process so that a crash becomes a MeshingError)
-on the tetrahedra that miss a bound plus :data:`REGION_RINGS` layers of
-neighbours, with the region's boundary, every marked triangle, its edges,
-every well segment and every PLC vertex required, then
-:func:`foldmesh.volume.improve.improve_tets` on the tetrahedra that still
-miss a bound.  Nothing is trusted: afterwards every
+~1.5-2°).  ``method = "mmg"`` runs ``mmg3d -optim -nosurf -opnbdy -noinsert``
+(the ``mmgpy`` wheel, in a child process so that a crash becomes a
+MeshingError) on the tetrahedra that miss a bound (``min_dihedral``,
+``radius_edge_bound``) plus one layer of neighbours, with the region's
+boundary, every marked triangle, its edges, every well segment and every PLC
+vertex required, then :func:`foldmesh.volume.improve.improve_tets` on the
+tetrahedra that still miss a bound; a second pass (three layers around what
+is left: :data:`REGION_RINGS`) is kept if it is no worse.  Nothing is
+trusted: afterwards every
 marked triangle must be a face of the new tetrahedra with the same
 compartments on both sides, every required vertex at its coordinates, every
 well segment an edge, every tetrahedron positive, every compartment's volume
