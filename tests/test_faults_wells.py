@@ -181,10 +181,9 @@ def test_demos_run_from_the_command_line(tmp_path, capsys):
         assert name in listed
     assert main(["demo", "fault_offset", "-o", str(tmp_path), "-q", "--refine-length", "200"]) == 0
     assert (tmp_path / "mesh.vtu").is_file()
-    # TetGen's default radius-edge bound 1.2 is missed next to the surfaces: one warning line, even with -q.
+    # Both bounds of the final mesh (min dihedral 10, radius-edge 2: not TetGen's target 1.2) are met: no warning.
     err = capsys.readouterr().err
-    assert "warning: max radius-edge ratio bound 1.2 missed" in err
-    assert "min dihedral angle bound" not in err
+    assert "min dihedral angle bound" not in err and "radius-edge ratio bound" not in err
     assert main(["demo", "nope", "-o", str(tmp_path / "x"), "-q"]) == 2
 
 
