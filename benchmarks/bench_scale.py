@@ -10,14 +10,20 @@
    per model (imports, numba cache loading, the run).
 2. The demo at each refine length in a fresh process: tets, stage timings,
    TetGen's own call (``mesher_s`` in summary.json), and the share of the
-   wall time spent outside it.  Refine 25 makes 2.9 M tets and needs
-   ~2.5 GB: run it once, with ``nice``.
+   wall time spent outside it, and outside TetGen and the optimisation
+   (MMG is a mesher call of its own, measured in issue 14's benchmark).
+   Refine 25 makes 2.9 M tets and needs ~2.5 GB: run it once, with ``nice``.
+3. Cold start: the demo in a fresh process with an empty numba cache (a
+   ``pip install`` and nothing else: every kernel compiles in the run), the
+   first run after ``./run.sh setup`` (which compiles the kernels once), and a
+   warm run, each with its difference to the warm run.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import subprocess
 import sys
 import tempfile
@@ -39,11 +45,11 @@ def _models(folder: Path, count: int) -> list[Path]:
     return paths
 
 
-def _cli(*args, check: bool = True) -> float:
+def _cli(*args, check: bool = True, env=None) -> float:
     """Wall time of ``foldmesh ARGS`` in a fresh process (``check=False``: a batch with failed tasks is measured too)."""
     start = time.perf_counter()
     subprocess.run([sys.executable, "-m", "foldmesh.cli", *map(str, args)], check=check, cwd=ROOT,
-                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
     return time.perf_counter() - start
 
 
@@ -78,7 +84,33 @@ def refine_rows(lengths) -> list[dict]:
             rows.append({"refine": length, "points": points, "tets": summary["counts"]["tets"], "wall_s": wall,
                          **summary["timings_s"], "write": sum(summary["export"]["timings_s"].values()),
                          "tetgen": tetgen, "outside_tetgen": wall - tetgen,
-                         "outside/tetgen": (wall - tetgen) / tetgen})
+                         "outside/tetgen": (wall - tetgen) / tetgen,
+                         "outside_both/tetgen": (wall - tetgen - summary["timings_s"].get("optimize", 0.0)) / tetgen})
+    return rows
+
+
+def cold_rows(repeats: int = 2) -> list[dict]:
+    """The demo (refine 100) with an empty numba cache, after the set-up's warm-up, and warm; best of ``repeats``."""
+    times: dict[str, list[float]] = {"empty cache (pip install only)": [], "first run after ./run.sh setup": [],
+                                     "warm": []}
+    setup = []
+    with tempfile.TemporaryDirectory(prefix="foldmesh-bench-") as tmp:
+        for k in range(repeats):
+            for case in times:
+                cache = Path(tmp) / f"numba-{k}-{len(times[case])}-{case.split()[0]}"
+                env = {**os.environ, "NUMBA_CACHE_DIR": str(cache)}
+                if case != "empty cache (pip install only)":
+                    start = time.perf_counter()
+                    subprocess.run([sys.executable, "-m", "foldmesh.geometry.warmup"], check=True, cwd=ROOT,
+                                   env=env, stdout=subprocess.DEVNULL)
+                    setup.append(time.perf_counter() - start)
+                if case == "warm":
+                    _cli("demo", "-o", Path(tmp) / "w", "-q", env=env)
+                times[case].append(_cli("demo", "-o", Path(tmp) / f"o{k}", "-q", env=env))
+    warm = min(times["warm"])
+    rows = [{"case": case, "wall_s": min(t), "minus_warm_s": min(t) - warm} for case, t in times.items()]
+    rows.append({"case": "set-up warm-up (python -m foldmesh.geometry.warmup)", "wall_s": min(setup),
+                 "minus_warm_s": float("nan")})
     return rows
 
 
@@ -97,12 +129,15 @@ def main(argv=None) -> int:
     parser.add_argument("--quick", action="store_true", help="4 models in the batch, refine 100 and 50 only")
     parser.add_argument("--refine", help="comma-separated refine lengths (default 100,50,35,25)")
     parser.add_argument("--skip-batch", action="store_true")
+    parser.add_argument("--skip-cold", action="store_true")
     args = parser.parse_args(argv)
     if not args.skip_batch:
         print_table(batch_rows(4 if args.quick else 8), "foldmesh batch on a LocalCluster (demo at refine 100)")
     lengths = [float(v) for v in args.refine.split(",")] if args.refine else (
         [100.0, 50.0] if args.quick else [100.0, 50.0, 35.0, 25.0])
     print_table(refine_rows(lengths), "demo by refine length: stage timings [s], TetGen's own call, time outside it")
+    if not args.skip_cold:
+        print_table(cold_rows(), "cold start: the demo at refine 100 in a fresh process [s] (best of 2)")
     return 0
 
 

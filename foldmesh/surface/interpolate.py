@@ -12,12 +12,15 @@ from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from foldmesh.errors import SurfaceError
+from foldmesh.geometry.rbf import LocalThinPlate
 from foldmesh.surface.smoothing import choose_smoothing
 
 __all__ = ["HeightField", "fit_field", "fit_height", "merge_duplicates"]
 
 #: Up to this many points a thin-plate spline is solved globally; above, each
-#: evaluation uses its nearest ``LOCAL_NEIGHBORS`` data points.
+#: evaluation uses its nearest ``LOCAL_NEIGHBORS`` data points
+#: (:class:`foldmesh.geometry.rbf.LocalThinPlate`, scipy's neighbour-limited
+#: ``RBFInterpolator`` compiled).
 GLOBAL_LIMIT = 2000
 LOCAL_NEIGHBORS = 32
 IDW_NEIGHBORS = 8
@@ -214,7 +217,7 @@ def fit_field(
     elif len(q) <= GLOBAL_LIMIT:
         local, glob = None, RBFInterpolator(q, vn, kernel="thin_plate_spline", smoothing=smoothing)
     else:
-        local = RBFInterpolator(q, vn, kernel="thin_plate_spline", smoothing=smoothing, neighbors=LOCAL_NEIGHBORS)
+        local = LocalThinPlate(q, vn, smoothing=smoothing, neighbors=LOCAL_NEIGHBORS)
         qt, vt = _thin(q, vn, GLOBAL_LIMIT // 2)
         glob = RBFInterpolator(qt, vt, kernel="thin_plate_spline", smoothing=max(smoothing, 1e-6))
     return HeightField(method, center, scale, spacing, local, glob, tree, offset, float(smoothing))
