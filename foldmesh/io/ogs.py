@@ -33,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
-from foldmesh.io.vtu import VTK_LINE, VTK_TRIANGLE, unstructured_grid
+from foldmesh.io.vtu import VTK_LINE, VTK_TRIANGLE, save_xml, unstructured_grid
 
 __all__ = ["write_boundary_meshes", "write_well_meshes", "edge_elements", "safe_file_stem", "surface_file_stems"]
 
@@ -95,7 +95,7 @@ def write_boundary_meshes(directory, points: np.ndarray, material_ids: np.ndarra
         grid.cell_data["MaterialIDs"] = np.asarray(material_ids)[bulk].astype(np.int32)
         grid.cell_data["FacetMarkers"] = np.full(len(sel), marker, dtype=np.int32)
         path = directory / f"{stem}.vtu"
-        grid.save(str(path), binary=True)
+        save_xml(grid, path)
         written.append(path)
     return written
 
@@ -154,6 +154,6 @@ def write_well_meshes(directory, points: np.ndarray, tets: np.ndarray, wells: di
         grid.cell_data["bulk_element_ids"] = edge_elements(tets, segments).astype(np.uint64)
         grid.cell_data["WellIDs"] = np.full(len(segments), k, dtype=np.int32)
         path = directory / f"{stems[k]}.vtu"
-        grid.save(str(path), binary=True)
+        save_xml(grid, path)
         written.append(path)
     return written

@@ -7,12 +7,27 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["unstructured_grid", "write_mesh_vtu", "write_surfaces_vtu", "write_wells_vtu",
+__all__ = ["unstructured_grid", "save_xml", "write_mesh_vtu", "write_surfaces_vtu", "write_wells_vtu",
            "VTK_TETRA", "VTK_TRIANGLE", "VTK_LINE"]
 
 VTK_TETRA = 10
 VTK_TRIANGLE = 5
 VTK_LINE = 3
+#: zlib level of the binary VTK XML files: 1 writes a 1 M-tet mesh.vtu in 1.1 s instead of 1.6 s (VTK's default
+#: level 5) for 4 % more bytes; every zlib reader (VTK, ParaView, meshio, OpenGeoSys) reads any level.
+ZLIB_LEVEL = 1
+
+
+def save_xml(grid, path) -> None:
+    """Write a pyvista UnstructuredGrid (``.vtu``) or PolyData (``.vtp``) as binary, zlib-compressed VTK XML."""
+    import pyvista as pv
+
+    kind = pv.XMLPolyDataWriter if isinstance(grid, pv.PolyData) else pv.XMLUnstructuredGridWriter
+    writer = kind(str(path), grid)
+    writer.data_format = "binary"
+    writer.compression = "zlib"
+    writer.writer.SetCompressionLevel(ZLIB_LEVEL)
+    writer.write()
 
 
 def unstructured_grid(points: np.ndarray, cells: np.ndarray, cell_type: int):
@@ -36,7 +51,7 @@ def write_mesh_vtu(path, points, tets, material_ids, material_names: dict[int, s
     grid = unstructured_grid(points, tets, VTK_TETRA)
     grid.cell_data["MaterialIDs"] = np.asarray(material_ids, dtype=np.int32)
     _names_field(grid, "Material", material_names)
-    grid.save(str(path), binary=True)
+    save_xml(grid, path)
 
 
 def write_surfaces_vtu(path, points, faces, facet_markers, face_tets, surface_names: dict[int, str]) -> None:
@@ -53,7 +68,7 @@ def write_surfaces_vtu(path, points, faces, facet_markers, face_tets, surface_na
     grid.cell_data["bulk_element_ids"] = first.astype(np.uint64)
     grid.cell_data["opposite_element_ids"] = other
     _names_field(grid, "Surface", surface_names)
-    grid.save(str(path), binary=True)
+    save_xml(grid, path)
 
 
 def write_wells_vtu(path, points, segments: dict[str, np.ndarray]) -> None:
@@ -68,4 +83,4 @@ def write_wells_vtu(path, points, segments: dict[str, np.ndarray]) -> None:
     grid = unstructured_grid(points, cells, VTK_LINE)
     grid.cell_data["WellIDs"] = ids
     _names_field(grid, "Well", dict(enumerate(names)))
-    grid.save(str(path), binary=True)
+    save_xml(grid, path)
