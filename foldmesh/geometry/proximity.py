@@ -10,30 +10,32 @@ __all__ = ["closest_on_triangles", "closest_points_on_triangles", "closest_point
 
 #: Triangles examined per query point by :func:`closest_points` (nearest by centroid).
 CANDIDATES = 12
-#: Query-triangle pairs up to which :func:`closest_on_triangles` measures every pair in double precision with
-#: numpy (a handful of unit seeds against a PLC: milliseconds) instead of building Open3D's scene — whose import
-#: alone took about 1 s of a 10 s run.
-EXACT_PAIRS = 2_000_000
-#: Pairs measured at once by the exact path (bounds its temporaries to tens of MB).
+#: Nearest triangles (by centroid) measured first for each query: their smallest distance bounds the search.
+FIRST_GUESS = 8
+#: Triangles are searched in classes of bounding-sphere radius within this factor of each other, so that a few large
+#: triangles (coarse walls next to a fine surface) do not widen the search for all the others.
+RADIUS_CLASS = 4.0
+#: Query-candidate pairs measured at once (bounds the temporaries to tens of MB).
 _PAIR_BLOCK = 200_000
 
 
-def closest_on_triangles(vertices: np.ndarray, triangles: np.ndarray, queries: np.ndarray, *,
-                         exact_pairs: int = EXACT_PAIRS) -> tuple[np.ndarray, np.ndarray]:
-    """Distance from each query point to a triangle set, and the nearest triangle.
+def closest_on_triangles(vertices: np.ndarray, triangles: np.ndarray,
+                         queries: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Distance from each query point to a triangle set, and the nearest triangle; exact, in double precision.
 
-    Up to ``exact_pairs`` query-triangle pairs every pair is measured
-    (:func:`closest_points_on_triangles`, double precision; ties go to the
-    lowest triangle index).  Above, Open3D's ray-casting scene (Embree, single
-    precision) finds the nearest triangle and the distance to it is computed
-    again in double precision.  Centre the coordinates on the model first: a
-    near tie between two triangles is decided to about 1e-7 of the
-    coordinates' size there.
+    Every triangle that can be nearest is measured
+    (:func:`closest_points_on_triangles`): the distance to the
+    :data:`FIRST_GUESS` triangles with the nearest centroids bounds it from
+    above, and a triangle whose centroid lies farther than that bound plus its
+    bounding sphere's radius cannot be nearer (k-d trees over the centroids,
+    one per class of radius).  Ties go to the lowest triangle index, so the
+    answer is the one measuring every pair would give.
 
     Parameters
     ----------
     vertices : (p, 3) float
     triangles : (t, 3) int
+        At least one.
     queries : (q, 3) float
 
     Returns
@@ -43,39 +45,69 @@ def closest_on_triangles(vertices: np.ndarray, triangles: np.ndarray, queries: n
         Index of the nearest triangle.
     """
     vertices = np.asarray(vertices, dtype=float)
-    triangles = np.asarray(triangles, dtype=np.int64)
+    triangles = np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
     queries = np.asarray(queries, dtype=float).reshape(-1, 3)
     if len(queries) == 0:
         return np.zeros(0), np.zeros(0, dtype=np.int64)
-    if len(queries) * len(triangles) <= exact_pairs:
-        return _every_pair(vertices, triangles, queries)
-    import open3d as o3d
-
-    scene = o3d.t.geometry.RaycastingScene()
-    scene.add_triangles(o3d.core.Tensor(np.ascontiguousarray(vertices, dtype=np.float32)),
-                        o3d.core.Tensor(np.ascontiguousarray(triangles, dtype=np.uint32)))
-    hit = scene.compute_closest_points(o3d.core.Tensor(np.ascontiguousarray(queries, dtype=np.float32)))
-    nearest = hit["primitive_ids"].numpy().astype(np.int64)
-    corners = vertices[triangles[nearest]]
-    closest = closest_points_on_triangles(queries, corners[:, 0], corners[:, 1], corners[:, 2])
-    return np.linalg.norm(queries - closest, axis=1), nearest
-
-
-def _every_pair(vertices: np.ndarray, triangles: np.ndarray, queries: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`closest_on_triangles` by measuring every pair (few queries: bounded by :data:`EXACT_PAIRS`)."""
     corners = vertices[triangles]
-    distance = np.empty(len(queries))
-    nearest = np.empty(len(queries), dtype=np.int64)
-    step = max(1, _PAIR_BLOCK // len(triangles))
-    for start in range(0, len(queries), step):  # blocks of query-triangle pairs, at most EXACT_PAIRS in all
-        block = queries[start:start + step]
-        p = np.repeat(block, len(triangles), axis=0)
-        t = np.tile(corners, (len(block), 1, 1))
-        d = np.linalg.norm(p - closest_points_on_triangles(p, t[:, 0], t[:, 1], t[:, 2]), axis=1)
-        d = d.reshape(len(block), len(triangles))
-        nearest[start:start + step] = np.argmin(d, axis=1)
-        distance[start:start + step] = d[np.arange(len(block)), nearest[start:start + step]]
-    return distance, nearest
+    centroids = corners.mean(axis=1)
+    radius = np.linalg.norm(corners - centroids[:, None], axis=2).max(axis=1)
+    extent = float(np.ptp(np.vstack([centroids, queries]), axis=0).max()) or 1.0
+    slack = 1e-9 * extent  # round-off of the bounds: a candidate too many is measured, never one too few
+    k = min(FIRST_GUESS, len(triangles))
+    _, guess = cKDTree(centroids).query(queries, k=k)
+    guess = guess.reshape(len(queries), k)
+    rows = np.repeat(np.arange(len(queries)), k)
+    first = _distances(queries, corners, rows, guess.ravel())
+    bound = first.reshape(len(queries), k).min(axis=1)
+    pairs_q, pairs_t, pairs_d = [rows], [guess.ravel()], [first]
+    for members in _radius_classes(radius):
+        q, t = _within(cKDTree(centroids[members]), queries, bound + radius[members].max() + slack)
+        t = members[t]
+        near = np.linalg.norm(queries[q] - centroids[t], axis=1) - radius[t] <= bound[q] + slack
+        q, t = q[near], t[near]
+        pairs_q.append(q), pairs_t.append(t), pairs_d.append(_distances(queries, corners, q, t))
+    q, t, d = np.concatenate(pairs_q), np.concatenate(pairs_t), np.concatenate(pairs_d)
+    order = np.lexsort((t, d, q))  # per query: the smallest distance, then the lowest triangle index
+    best = order[np.searchsorted(q[order], np.arange(len(queries)))]
+    return d[best], t[best]
+
+
+def _within(tree: cKDTree, queries: np.ndarray, reach: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(query, point) index pairs with the tree's point within ``reach[query]``: k nearest, k doubled until the
+    k-th lies beyond the reach (vectorised; no loop over queries)."""
+    out_q, out_t = [], []
+    todo = np.arange(len(queries))
+    k = min(16, tree.n)
+    while len(todo):
+        dist, idx = tree.query(queries[todo], k=k)
+        dist, idx = dist.reshape(len(todo), k), idx.reshape(len(todo), k)
+        inside = dist <= reach[todo, None]
+        done = ~inside[:, -1] | (k == tree.n)
+        rows, cols = np.nonzero(inside & done[:, None])
+        out_q.append(todo[rows]), out_t.append(idx[rows, cols])
+        todo = todo[~done]
+        k = min(2 * k, tree.n)
+    return np.concatenate(out_q), np.concatenate(out_t).astype(np.int64)
+
+
+def _radius_classes(radius: np.ndarray) -> list[np.ndarray]:
+    """Triangle indices grouped by bounding-sphere radius, each group's radii within :data:`RADIUS_CLASS`."""
+    positive = radius[radius > 0]
+    smallest = float(positive.min()) if len(positive) else 1.0
+    level = np.floor(np.log(np.maximum(radius, smallest) / smallest) / np.log(RADIUS_CLASS)).astype(np.int64)
+    return [np.flatnonzero(level == v) for v in np.unique(level)]
+
+
+def _distances(queries: np.ndarray, corners: np.ndarray, q: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Distance from ``queries[q]`` to triangles ``corners[t]``, pair by pair, in blocks."""
+    out = np.empty(len(q))
+    for start in range(0, len(q), _PAIR_BLOCK):
+        qq, tt = q[start:start + _PAIR_BLOCK], t[start:start + _PAIR_BLOCK]
+        p, c = queries[qq], corners[tt]
+        out[start:start + _PAIR_BLOCK] = np.linalg.norm(
+            p - closest_points_on_triangles(p, c[:, 0], c[:, 1], c[:, 2]), axis=1)
+    return out
 
 
 def _dot(u, v):

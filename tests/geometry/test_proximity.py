@@ -42,16 +42,48 @@ def test_regions_of_the_unit_triangle():
     assert np.allclose(got, expect, atol=1e-12)
 
 
-@pytest.mark.parametrize("exact_pairs", [0, 10**9], ids=["open3d", "every pair"])
-def test_nearest_of_many_triangles_matches_brute_force(exact_pairs):
-    rng = np.random.default_rng(3)
-    tris = rng.random((300, 3, 3))
-    vertices, triangles = tris.reshape(-1, 3), np.arange(900).reshape(-1, 3)
-    queries = rng.random((150, 3)) * 2 - 0.5
-    distance, nearest = closest_on_triangles(vertices, triangles, queries, exact_pairs=exact_pairs)
+def _brute(vertices, triangles, queries):
+    tris = vertices[triangles]
     p = np.repeat(queries, len(tris), axis=0)
     t = np.tile(tris, (len(queries), 1, 1))
-    brute = np.linalg.norm(p - closest_points_on_triangles(p, t[:, 0], t[:, 1], t[:, 2]), axis=1)
-    brute = brute.reshape(len(queries), -1)
-    assert distance == pytest.approx(brute.min(axis=1), abs=1e-6)
-    assert np.allclose(brute[np.arange(len(queries)), nearest], distance)
+    d = np.linalg.norm(p - closest_points_on_triangles(p, t[:, 0], t[:, 1], t[:, 2]), axis=1)
+    return d.reshape(len(queries), -1)
+
+
+def test_nearest_of_many_triangles_matches_brute_force():
+    rng = np.random.default_rng(3)
+    vertices, triangles = rng.random((900, 3)), np.arange(900).reshape(-1, 3)
+    queries = rng.random((150, 3)) * 2 - 0.5
+    distance, nearest = closest_on_triangles(vertices, triangles, queries)
+    brute = _brute(vertices, triangles, queries)
+    assert np.array_equal(distance, brute.min(axis=1))
+    assert np.array_equal(nearest, np.argmin(brute, axis=1))  # ties: the lowest index, as argmin
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 10_000), fine=st.integers(1, 400), coarse=st.integers(0, 4), far=st.booleans())
+def test_pruned_search_is_exact_with_mixed_triangle_sizes(seed, fine, coarse, far):
+    """A fine surface next to a few huge triangles (coarse walls), queries near and far: the same answer as
+    measuring every pair, bit for bit."""
+    rng = np.random.default_rng(seed)
+    x, y = rng.random((2, fine))
+    small = np.stack([np.column_stack([x, y, 0.01 * rng.random(fine)]) + 0.02 * rng.standard_normal((fine, 3))
+                      for _ in range(3)], axis=1)
+    big = rng.random((coarse, 3, 3)) * 50 - 25
+    tris = np.concatenate([small, big]) if coarse else small
+    vertices, triangles = tris.reshape(-1, 3), np.arange(3 * len(tris)).reshape(-1, 3)
+    queries = rng.random((60, 3)) * (30 if far else 1.2) - (15 if far else 0.1)
+    distance, nearest = closest_on_triangles(vertices, triangles, queries)
+    brute = _brute(vertices, triangles, queries)
+    assert np.array_equal(distance, brute.min(axis=1))
+    assert np.array_equal(nearest, np.argmin(brute, axis=1))
+
+
+def test_shared_vertices_tie_to_the_lowest_index():
+    # A fan of triangles around one vertex: a query above it is equally far from all of them.
+    ring = np.column_stack([np.cos(np.linspace(0, 2 * np.pi, 9)[:-1]), np.sin(np.linspace(0, 2 * np.pi, 9)[:-1]),
+                            np.zeros(8)])
+    vertices = np.vstack([[0.0, 0.0, 0.0], ring])
+    triangles = np.array([[0, 1 + k, 1 + (k + 1) % 8] for k in range(8)])[::-1].copy()
+    distance, nearest = closest_on_triangles(vertices, triangles, np.array([[0.0, 0.0, 2.0]]))
+    assert distance[0] == 2.0 and nearest[0] == 0
