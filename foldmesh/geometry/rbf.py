@@ -102,9 +102,9 @@ def _rows_match(index, sets, which):  # pragma: no cover - compiled
     return True
 
 
-@njit(inline="always")
+@numba.njit(inline="always")
 def _thin_plate(r2):  # pragma: no cover - compiled
-    """r^2 log r from r^2 (0 at 0)."""
+    """r^2 log r from r^2 (0 at 0); inlined into the kernels, so never compiled (nor cached) on its own."""
     if r2 == 0.0:
         return 0.0
     r = np.sqrt(r2)

@@ -7,6 +7,8 @@ import subprocess
 import sys
 import textwrap
 
+import pytest
+
 KERNEL = """
     from foldmesh.geometry.jit import njit
 
@@ -65,3 +67,17 @@ def test_an_unwritable_package_folder_falls_back_to_a_writable_cache(tmp_path):
                          timeout=120)
     assert out.returncode == 0, out.stderr
     assert out.stdout.split() == ["True", "True"]
+
+
+@pytest.mark.slow
+def test_the_warm_up_compiles_every_registered_kernel(tmp_path):
+    """After ``python -m foldmesh.geometry.warmup`` (what ./run.sh setup runs) a run compiles nothing: every kernel
+    the pipeline registers is in the cache (a kernel only ever inlined into others must not be registered)."""
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+    subprocess.run([sys.executable, "-m", "foldmesh.geometry.warmup"], check=True, env=env, capture_output=True,
+                   timeout=600)
+    probe = ("import foldmesh.pipeline; from foldmesh.geometry import jit; "
+             "print([k.__name__ for k in jit.KERNELS if not jit._cached(k)])")
+    out = subprocess.run([sys.executable, "-c", probe], check=True, env=env, capture_output=True, text=True,
+                         timeout=300)
+    assert out.stdout.strip() == "[]"
