@@ -51,6 +51,10 @@ CONSTRAINED_SHARE = 0.005
 MIN_CONSTRAINED = 3
 #: Data points of two horizons that must overlap in plan for their order to be decided from the data.
 MIN_OVERLAP = 10
+#: Data points of each horizon (evenly strided) whose heights above the other infer the order: the sign of a median
+#: over thousands of points does not change with more, and every point costs a spline evaluation (0.8 s per pair of
+#: 12,000-point horizons, the demo at refine 35).  The check of a given order uses every point.
+INFER_SAMPLE = 2000
 #: Sheets steeper than this (|z of the unit normal|) have no up and down: they stay out of the column.
 MIN_UPWARD = 0.2
 
@@ -215,11 +219,15 @@ def _height_above(h: _Horizon, points: np.ndarray) -> np.ndarray:
     return h.sheet.offset(points) * h.up if len(points) else np.zeros(0)
 
 
-def _overlap(a: _Horizon, b: _Horizon, context: _Context) -> np.ndarray:
-    """Heights of ``a`` above ``b`` where both have data: a's points over b's data, then b's points under a's."""
+def _overlap(a: _Horizon, b: _Horizon, context: _Context, *, sample: int | None = None) -> np.ndarray:
+    """Heights of ``a`` above ``b`` where both have data: a's points over b's data, then b's points under a's.
+
+    With ``sample``, at most that many of each horizon's points in the overlap (evenly strided).
+    """
     def near(h: _Horizon, points: np.ndarray) -> np.ndarray:
         covered = h.sheet.distance_to_data(h.sheet.to_uv(points)) <= COLUMN_FOOTPRINT * h.spacing
-        return points[covered & context.kept(points, h)]
+        points = points[covered & context.kept(points, h)]
+        return points[::-(-len(points) // sample)] if sample and len(points) > sample else points
 
     return np.concatenate([_height_above(b, near(b, a.points)), -_height_above(a, near(a, b.points))])
 
@@ -230,7 +238,7 @@ def _infer_order(horizons: list[_Horizon], sheets, tol: Tolerance) -> list[str]:
     wins = np.zeros(len(horizons))
     for i, a in enumerate(horizons):
         for j in range(i + 1, len(horizons)):
-            heights = _overlap(a, horizons[j], context)
+            heights = _overlap(a, horizons[j], context, sample=INFER_SAMPLE)
             if len(heights) >= MIN_OVERLAP:
                 above = float(np.median(heights)) > 0
                 wins[i if above else j] += 1
