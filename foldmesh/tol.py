@@ -20,6 +20,7 @@ from foldmesh.errors import InputError
 
 __all__ = [
     "LOOP_SNAP",
+    "ARRANGEMENT_PASSES",
     "PLANAR_MESH",
     "Tolerance",
     "EDGE_ON_AREA",
@@ -83,8 +84,12 @@ PLANAR_MESH = 1e-9
 #: Distance (in refine lengths of a finite surface) within which a chord of one of its lines and a chord of its own
 #: boundary loop touch: Triangle cannot keep two constraints that cross or touch without a shared vertex, and a
 #: node closer than this to a constraint gives triangles a thousand times smaller than asked for; the loop (a free
-#: edge) then moves by at most this much onto the line (foldmesh.plc.merge).
+#: edge) then moves by at most this much onto the line (foldmesh.plc.arrangement).
 LOOP_SNAP = 1e-3
+#: Most passes over all surfaces the constraint arrangement makes before it stops (foldmesh.plc.arrangement): a
+#: pass that changes nothing ends it (a fixed point); each pass only welds, splits and adds nodes at conflicts the
+#: previous one made, so real networks settle in two or three (the SCEC faults: at most four).
+ARRANGEMENT_PASSES = 12
 #: How far (in a horizon's median data spacing) from its nearest data point a place still counts as covered by its
 #: data, when the stratigraphic column compares two horizons where both have data: beyond a few spacings the fit
 #: is interpolation across a gap, which is what the column may overrule.

@@ -6,7 +6,8 @@ import numpy as np
 
 from foldmesh.geometry.jit import njit
 
-__all__ = ["segment_crossings", "clip_polyline", "polyline_segments", "points_on_segments", "split_segments"]
+__all__ = ["segment_crossings", "self_crossings", "clip_polyline", "polyline_segments", "points_on_segments",
+           "split_segments"]
 
 
 def clip_polyline(points: np.ndarray, closed: bool, lower, upper):
@@ -101,6 +102,71 @@ def segment_crossings(a: np.ndarray, b: np.ndarray, *, eps: float) -> np.ndarray
         return np.zeros((0, 4))
     return _crossings(np.ascontiguousarray(a, float), np.ascontiguousarray(b, float), float(eps))
 
+
+
+@njit
+def _sweep_crossings(seg, order, eps):
+    # seg: (n, 2, 2); order: indices sorted by the segments' smallest x.  Rows (i, j, s, t), i < j.
+    out = []
+    n = seg.shape[0]
+    for a in range(n):
+        i = order[a]
+        ax1 = max(seg[i, 0, 0], seg[i, 1, 0])
+        ay0 = min(seg[i, 0, 1], seg[i, 1, 1])
+        ay1 = max(seg[i, 0, 1], seg[i, 1, 1])
+        rx = seg[i, 1, 0] - seg[i, 0, 0]
+        ry = seg[i, 1, 1] - seg[i, 0, 1]
+        for b in range(a + 1, n):
+            j = order[b]
+            if min(seg[j, 0, 0], seg[j, 1, 0]) > ax1 + eps:
+                break  # sorted by smallest x: no later segment reaches back
+            if max(seg[j, 0, 1], seg[j, 1, 1]) < ay0 - eps or min(seg[j, 0, 1], seg[j, 1, 1]) > ay1 + eps:
+                continue
+            sx = seg[j, 1, 0] - seg[j, 0, 0]
+            sy = seg[j, 1, 1] - seg[j, 0, 1]
+            den = rx * sy - ry * sx
+            if den == 0.0:
+                continue
+            qx = seg[j, 0, 0] - seg[i, 0, 0]
+            qy = seg[j, 0, 1] - seg[i, 0, 1]
+            s = (qx * sy - qy * sx) / den
+            t = (qx * ry - qy * rx) / den
+            la = np.sqrt(rx * rx + ry * ry)
+            lb = np.sqrt(sx * sx + sy * sy)
+            if -eps / la <= s <= 1 + eps / la and -eps / lb <= t <= 1 + eps / lb:
+                s = min(max(s, 0.0), 1.0)
+                t = min(max(t, 0.0), 1.0)
+                if i < j:
+                    out.append((float(i), float(j), s, t))
+                else:
+                    out.append((float(j), float(i), t, s))
+    res = np.empty((len(out), 4))
+    for k in range(len(out)):
+        res[k, 0], res[k, 1], res[k, 2], res[k, 3] = out[k]
+    return res
+
+
+def self_crossings(segments: np.ndarray, *, eps: float) -> np.ndarray:
+    """Crossings among one set of 2D segments (a sweep over their x extents, no all-pairs test).
+
+    Parameters
+    ----------
+    segments : (n, 2, 2) float
+    eps : float
+        As for :func:`segment_crossings`.
+
+    Returns
+    -------
+    (k, 4) float
+        Rows ``(i, j, s, t)`` with ``i < j``, sorted: ``segments[i]`` at ``s`` meets ``segments[j]`` at ``t``
+        (segments sharing an end meet there too; the caller tells them apart).
+    """
+    segments = np.ascontiguousarray(segments, dtype=float).reshape(-1, 2, 2)
+    if len(segments) < 2:
+        return np.zeros((0, 4))
+    order = np.argsort(segments[:, :, 0].min(axis=1), kind="stable")
+    rows = _sweep_crossings(segments, order.astype(np.int64), float(eps))
+    return rows[np.lexsort((rows[:, 1], rows[:, 0]))] if len(rows) else rows
 
 
 def polyline_segments(points: np.ndarray, closed: bool) -> np.ndarray:

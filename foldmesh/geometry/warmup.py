@@ -20,7 +20,7 @@ from foldmesh.geometry.locate import locate_points
 from foldmesh.geometry.quality import tet_measures
 from foldmesh.geometry.rbf import LocalThinPlate
 from foldmesh.geometry.repair import best_replacement, replacement_score, signed_volumes, tet_scores
-from foldmesh.geometry.segments import segment_crossings
+from foldmesh.geometry.segments import segment_crossings, self_crossings
 
 __all__ = ["compile_kernels"]
 
@@ -47,6 +47,7 @@ def compile_kernels() -> int:
     self_intersections(vertices, faces, tol=1e-9)
     square = np.array([[[0.0, 0.0], [1.0, 1.0]], [[0.0, 1.0], [1.0, 0.0]]])
     segment_crossings(square, square[::-1], eps=1e-9)
+    self_crossings(square, eps=1e-9)
     tet_measures(vertices, faces[:2, [0, 1, 2, 2]] + [0, 0, 0, 1])
     locate_points(np.eye(4, 3), np.array([[3, 0, 1, 2]]), np.array([[0.2, 0.2, 0.2]]))
     LocalThinPlate(flat[0][:, :2], tilted[0][:, 2], smoothing=0.0, neighbors=8)(flat[0][:3, :2] + 0.1)

@@ -16,7 +16,7 @@ import numpy as np
 
 from foldmesh.errors import IntersectionError
 from foldmesh.model import Box
-from foldmesh.plc.merge import merge_loop_crossings
+from foldmesh.plc.arrangement import arrange_lines
 from foldmesh.plc.network import (Line, insert_triple_points, intersection_lines, loop_lines, resample_lines,
                                   onto_walls, snap_to_walls)
 from foldmesh.plc.wells import WellChains, snap_crossings, well_chains
@@ -94,7 +94,7 @@ def build_network(sheets, sides: dict, box: Box, *, wells=(), well_lengths=(), o
     lines = resample_lines(_keep_input_crossings(lines, sheets),
                            [min(sheets[a].length, sheets[b].length) for a, b in (l.pair for l in lines)])
     loops = resample_lines(loops, [sheets[line.pair[0]].length for line in loops])
-    lines, loops, _ = merge_loop_crossings(lines, loops, sheets, tol=tol.snap_distance)
+    lines, loops, _ = arrange_lines(lines, loops, sheets, tol=tol.snap_distance)
     every = lines + loops
     chains = well_chains(wells, well_lengths, meshes, box,
                          accept=lambda k, points: kept_side(points, sides.get(k, []), sheets),

@@ -18,7 +18,7 @@ from foldmesh.geometry.segments import points_on_segments, segment_crossings, sp
 from foldmesh.model import Box
 from foldmesh.plc.assemble import unique_rows
 from foldmesh.plc.build import Network
-from foldmesh.plc.merge import WELD_REACH
+from foldmesh.plc.arrangement import WELD_REACH
 from foldmesh.surface import MeshSheet, kept_side, triangulate
 from foldmesh.tol import LOOP_SNAP, Tolerance
 
@@ -219,7 +219,7 @@ def with_input_edges(sheet, uv: np.ndarray, xyz: np.ndarray, segments: np.ndarra
 
     Input vertices within ``reach`` (default ``eps``; in the parameter
     plane) of a constraint node are that node (the network welds nodes that
-    close: :data:`foldmesh.plc.merge.WELD_REACH`); the others are added with
+    close: :data:`foldmesh.plc.arrangement.WELD_REACH`); the others are added with
     their exact coordinates.
     Interior input edges are split at the constraint nodes that lie on them
     (the intersection lines cross the input edges at their nodes: the lines
@@ -280,7 +280,7 @@ def lines_near(point_uv, lines, index: int, sheet, names=None) -> str:
 def _inside(uv: np.ndarray, segments: np.ndarray, loops_uv: list[np.ndarray]) -> np.ndarray:
     """Which segments lie inside a finite sheet's region (its outer loop minus its holes), shape (s,) bool.
 
-    The network cuts lines at the loops (:mod:`foldmesh.plc.merge`); a last
+    The network cuts lines at the loops (:mod:`foldmesh.plc.arrangement`); a last
     sliver of a line that ends a hair outside its loop would be eaten by
     Triangle with the outside and reported lost.  Segments of the loops
     themselves (midpoints on them) count as inside.

@@ -1,4 +1,4 @@
-"""Constraint merging on a finite sheet (foldmesh.plc.merge): crossings of its lines with its own loop."""
+"""The constraint arrangement (foldmesh.plc.arrangement): lines, loops and their crossings, one node table."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import numpy as np
 
 from foldmesh.datatypes import PlaneFrame
 from foldmesh.geometry.resample import subdivide_loop
-from foldmesh.plc.merge import merge_loop_crossings
+from foldmesh.plc.arrangement import arrange_lines
 from foldmesh.plc.network import Line
 from foldmesh.surface.sheet import Sheet
 
@@ -35,7 +35,7 @@ def test_a_line_leaving_the_sheet_is_cut_at_a_node_of_the_loop():
     # A line of both sheets that starts inside and runs 300 past the loop's edge x = 1000, crossing it mid-chord.
     x = np.linspace(400.0, 1300.0, 10)
     line = Line((0, 1), np.column_stack([x, np.full(10, 333.3), np.zeros(10)]), False)
-    lines, loops, cuts = merge_loop_crossings([line], [loop], sheets, tol=1e-6)
+    lines, loops, cuts = arrange_lines([line], [loop], sheets, tol=1e-6)
     assert cuts == {0: 3}
     (kept,) = lines
     assert kept.points[:, 0].max() == 1000.0 and kept.points[:, 0].min() == 400.0
@@ -51,7 +51,7 @@ def test_a_line_along_the_loop_shares_its_nodes():
     # A line within 0.05 (below the snap distance, 0.1) of the loop's edge y = 0, with nodes between the loop's.
     x = np.array([150.0, 230.0, 310.0, 390.0])
     line = Line((0, 1), np.column_stack([x, np.full(4, 0.05), np.zeros(4)]), False)
-    lines, loops, _ = merge_loop_crossings([line], [loop], sheets, tol=1e-6)
+    lines, loops, _ = arrange_lines([line], [loop], sheets, tol=1e-6)
     (kept,) = lines
     # Every node of the line is a node of the loop (the loop moved onto it by at most the snap distance)...
     assert nodes_of(kept) <= nodes_of(loops[0])
@@ -65,5 +65,5 @@ def test_nothing_changes_without_crossings():
     sheets = [square_sheet(), other_sheet()]
     loop = Line((0, 0), sheets[0].loops[0].copy(), True, np.zeros(0, dtype=np.int64))
     line = Line((0, 1), np.array([[200.0, 500, 0], [500, 500, 0], [800, 500, 0]]), False)
-    lines, loops, cuts = merge_loop_crossings([line], [loop], sheets, tol=1e-6)
+    lines, loops, cuts = arrange_lines([line], [loop], sheets, tol=1e-6)
     assert cuts == {} and lines[0] is line and loops[0] is loop
