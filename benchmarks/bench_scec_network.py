@@ -2,8 +2,8 @@
 
 The faults of ``data/scec_cfm/`` (UTM metres; Newport-Inglewood split into its eight pieces) are meshed in one
 box around them (1 km margin, top at sea level), each as a finite fault (``extend = false``).  For each refine
-length the table gives the outcome (``ok`` or the error's class), the stage timings, the counts, and the same
-for the five faults without Newport-Inglewood (which mesh today; the six do not yet, see the README).
+length the table gives the outcome (``ok`` or the error's class), the stage timings and the counts, for the six
+faults, the five without Newport-Inglewood, and each of the three pairs that meet.
 
 Run as a script::
 
@@ -33,7 +33,9 @@ from foldmesh.model import Box, MeshOptions, Model, SurfaceSpec  # noqa: E402
 SCEC = Path(__file__).resolve().parents[1] / "data" / "scec_cfm"
 FILES = {"Compton": "CLEP-LABS", "Elysian": "CLEP-PHLS", "Whittier": "WHIT", "Newport": "NIRC", "COYT": "COYT",
          "PuenteLA": "PHTS-LABS"}
-NETWORKS = {"six faults": tuple(FILES), "five (no Newport)": tuple(n for n in FILES if n != "Newport")}
+NETWORKS = {"six faults": tuple(FILES), "five (no Newport)": tuple(n for n in FILES if n != "Newport"),
+            "Whittier x COYT": ("Whittier", "COYT"), "Elysian x Whittier": ("Elysian", "Whittier"),
+            "Compton x Newport": ("Compton", "Newport")}
 MARGIN = 1000.0
 
 
@@ -49,11 +51,12 @@ def network_model(names, length: float) -> Model:
     return Model("scec_network", specs, domain=Box(tuple(lower), tuple(upper)), mesh=MeshOptions(refine_length=length))
 
 
-def run(lengths=(8000.0, 4000.0, 2000.0)) -> list[dict]:
+def run(lengths=(8000.0, 4000.0, 2000.0), networks=tuple(NETWORKS)) -> list[dict]:
     from foldmesh.pipeline import mesh
 
     rows = []
-    for label, names in NETWORKS.items():
+    for label in networks:
+        names = NETWORKS[label]
         for length in lengths:
             start = time.perf_counter()
             row = {"network": label, "refine_length": length}
@@ -74,7 +77,7 @@ def run(lengths=(8000.0, 4000.0, 2000.0)) -> list[dict]:
                "volume", "optimize", "total"]
     print("\nSCEC CFM fault network (Los Angeles basin, UTM), wall times [s]")
     widths = [max(len(c), 10) for c in columns]
-    widths[0] = 18
+    widths[0] = 19
     print("  ".join(c.rjust(w) for c, w in zip(columns, widths)))
     for row in rows:
         cells = [(f"{row.get(c, ''):.1f}" if isinstance(row.get(c), float) else str(row.get(c, ""))).rjust(w)
@@ -90,8 +93,10 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--lengths", type=float, nargs="+", default=[8000.0, 4000.0, 2000.0])
     parser.add_argument("--quick", action="store_true", help="8 km only")
+    parser.add_argument("--networks", nargs="+", choices=tuple(NETWORKS), default=tuple(NETWORKS),
+                        help="which networks and pairs (default: all)")
     args = parser.parse_args(argv)
-    run([8000.0] if args.quick else args.lengths)
+    run([8000.0] if args.quick else args.lengths, args.networks)
     return 0
 
 

@@ -1,11 +1,11 @@
 """Real fault networks mesh together: intersecting finite faults of the SCEC Community Fault Model (UTM metres).
 
 Each intersecting pair of the six faults in ``data/scec_cfm/`` is meshed in a box around both (1 km margin, top at
-sea level, so Whittier and Newport-Inglewood are cut by the top wall) at refine lengths 8, 4 and 2 km (4x).  In
-each mesh every fault is recovered from its facet markers with its input area (clipped to the box), the pair's
-intersection is made of tetrahedron edges that lie on both input faults, every fault is two-sided, and the same
-model moved to the box's corner gives the same mesh.  The coarsest length runs in the normal suite, the finer
-ones are marked slow.
+sea level, so Whittier and Newport-Inglewood are cut by the top wall) at refine lengths 8, 4, 2 and 1 km (8x), and
+all six together (Newport-Inglewood split into its eight pieces) at 8, 4 and 2 km.  In each mesh every fault is
+recovered from its facet markers with its input area (clipped to the box), each pair's intersection is made of
+tetrahedron edges that lie on both input faults, every fault is two-sided, and the same model moved to the box's
+corner gives the same mesh.  The coarsest length runs in the normal suite, the finer ones are marked slow.
 """
 
 from __future__ import annotations
@@ -27,10 +27,15 @@ FILES = {"Compton": "CLEP-LABS", "Elysian": "CLEP-PHLS", "Whittier": "WHIT", "Ne
          "PuenteLA": "PHTS-LABS"}
 MARGIN = 1000.0
 TOP = 0.0
-#: Pairs that meet (tests/plc/test_scec_intersections.py finds where).
-PAIRS = [("Whittier", "COYT"), ("Elysian", "Whittier")]
+#: Every pair of the six that meets (the others are kilometres apart; tests/plc/test_scec_intersections.py).
+#: Newport-Inglewood is eight pieces (Newport.1 ... Newport.8) that cross each other and run along Compton.
+PAIRS = [("Whittier", "COYT"), ("Elysian", "Whittier"), ("Compton", "Newport")]
+#: As test parameters: Compton x Newport-Inglewood is slow at every length (its crossing splays leave many slivers
+#: for the optimisation stage, ~1 min at 8 km); the normal suite checks its intersection in the six-fault network.
+PAIR_PARAMS = [pytest.param(p, id="x".join(p), marks=[pytest.mark.slow] if "Newport" in p else []) for p in PAIRS]
 LENGTHS = [pytest.param(8000.0, id="8km"), pytest.param(4000.0, id="4km", marks=pytest.mark.slow),
-           pytest.param(2000.0, id="2km", marks=pytest.mark.slow)]
+           pytest.param(2000.0, id="2km", marks=pytest.mark.slow),
+           pytest.param(1000.0, id="1km", marks=pytest.mark.slow)]
 
 
 def source(name: str):
@@ -78,27 +83,28 @@ def clipped_area(vertices: np.ndarray, faces: np.ndarray, top: float) -> float:
     return float(total)
 
 
-def marker_of(result, name: str) -> int:
-    return {v: k for k, v in result.surface_names.items()}[name]
+def markers_of(result, name: str) -> list[int]:
+    """The facet markers of a fault: its own, or those of its pieces (``NAME.1`` ... ``NAME.k``)."""
+    found = [k for k, v in result.surface_names.items() if v == name or v.startswith(f"{name}.")]
+    assert found, name
+    return found
 
 
 def fault_faces(result, name: str) -> np.ndarray:
-    return result.faces[result.facet_markers == marker_of(result, name)]
+    return result.faces[np.isin(result.facet_markers, markers_of(result, name))]
 
 
-@pytest.mark.parametrize("length", LENGTHS)
-@pytest.mark.parametrize("pair", PAIRS, ids=lambda p: "x".join(p))
-def test_pair_meshes_with_its_areas_and_two_sides(pair, length):
-    model, result = meshed(pair, length)
-    for name in pair:
+def check_faults(result, names, length: float) -> None:
+    """Each fault recovered from its markers with its input area (clipped to the box), on its input, two-sided."""
+    for name in names:
         data = source(name)
         faces = fault_faces(result, name)
         area = triangle_areas(result.points, faces).sum()
         expected = clipped_area(data.vertices, data.faces, TOP)
         # Triangulated sources keep their input triangles (refined), so the area is the input's, clipped.
         assert area == pytest.approx(expected, rel=1e-3 if length <= 2000 else 1e-2)
-        # Two-sided: a tetrahedron on both sides of every fault triangle, in different compartments' reach.
-        sides = result.face_tets[result.facet_markers == marker_of(result, name)]
+        # Two-sided: a tetrahedron on both sides of every fault triangle.
+        sides = result.face_tets[np.isin(result.facet_markers, markers_of(result, name))]
         assert np.all(sides >= 0)
         # Every fault triangle lies on the input fault (a refinement of its triangles; where an input edge had to
         # give way to a shared line within the snap distance, 1e-3 refine lengths, the surface follows it a little
@@ -108,10 +114,8 @@ def test_pair_meshes_with_its_areas_and_two_sides(pair, length):
         assert distance_to_triangles(sample, data.vertices, data.faces).max() <= 1e-3 * length
 
 
-@pytest.mark.parametrize("length", LENGTHS)
-@pytest.mark.parametrize("pair", PAIRS, ids=lambda p: "x".join(p))
-def test_pair_intersection_is_made_of_mesh_edges_on_both_faults(pair, length):
-    model, result = meshed(pair, length)
+def check_intersection(model, result, pair, length: float) -> None:
+    """The pair's intersection polylines are tetrahedron edges on both faults, covering the exact intersection."""
     a, b = (source(n) for n in pair)
     diagonal = model.domain.diagonal
     edges = {}
@@ -128,8 +132,8 @@ def test_pair_intersection_is_made_of_mesh_edges_on_both_faults(pair, length):
     for surface in (a, b):
         gap = distance_to_triangles(ends, surface.vertices, surface.faces)
         # On both faults within 1e-6 of the diagonal -- except where the tip edge of one runs along the other
-        # within the snap distance (Whittier's edge laid on COYT): there the loop and the line share nodes, which
-        # lie within two snap distances (2e-3 refine lengths) of each.
+        # within the snap distance (Whittier's edge laid on COYT): there the loop and the line share nodes, welded
+        # within two snap distances (2e-3 refine lengths).
         assert np.mean(gap <= 1e-6 * diagonal) >= 0.95
         assert gap.max() <= 2e-3 * length
     # They cover the faults' exact intersection inside the box: the same length, and every exact node on them.
@@ -141,7 +145,21 @@ def test_pair_intersection_is_made_of_mesh_edges_on_both_faults(pair, length):
 
 
 @pytest.mark.parametrize("length", LENGTHS)
-@pytest.mark.parametrize("pair", PAIRS, ids=lambda p: "x".join(p))
+@pytest.mark.parametrize("pair", PAIR_PARAMS)
+def test_pair_meshes_with_its_areas_and_two_sides(pair, length):
+    model, result = meshed(pair, length)
+    check_faults(result, pair, length)
+
+
+@pytest.mark.parametrize("length", LENGTHS)
+@pytest.mark.parametrize("pair", PAIR_PARAMS)
+def test_pair_intersection_is_made_of_mesh_edges_on_both_faults(pair, length):
+    model, result = meshed(pair, length)
+    check_intersection(model, result, pair, length)
+
+
+@pytest.mark.parametrize("length", LENGTHS)
+@pytest.mark.parametrize("pair", PAIR_PARAMS)
 def test_pair_meshes_identically_at_the_box_corner(pair, length):
     model, utm = meshed(pair, length)
     _, local = meshed(pair, length, shifted=True)
@@ -169,11 +187,29 @@ def test_five_faults_mesh_as_one_network(length):
         data = source(name)
         area = triangle_areas(result.points, fault_faces(result, name)).sum()
         assert area == pytest.approx(clipped_area(data.vertices, data.faces, TOP), rel=1e-3 if length <= 2000 else 1e-2)
-        assert np.all(result.face_tets[result.facet_markers == marker_of(result, name)] >= 0)
+        assert np.all(result.face_tets[np.isin(result.facet_markers, markers_of(result, name))] >= 0)
 
 
-@pytest.mark.xfail(strict=True, reason="Newport-Inglewood's eight pieces cross each other and lie along Compton "
-                   "within metres: the constraint merging does not yet make them consistent (see the README)")
-def test_six_faults_with_newport_inglewood_split_mesh_as_one_network():
-    _, result = meshed(tuple(FILES), 8000.0)
+SIX = tuple(FILES)
+SIX_LENGTHS = [pytest.param(8000.0, id="8km"), pytest.param(4000.0, id="4km", marks=pytest.mark.slow),
+               pytest.param(2000.0, id="2km", marks=pytest.mark.slow)]
+
+
+@pytest.mark.parametrize("length", SIX_LENGTHS)
+def test_six_faults_with_newport_inglewood_split_mesh_as_one_network(length):
+    model, result = meshed(SIX, length)
     assert sum(name.startswith("Newport.") for name in result.surface_names.values()) == 8
+    check_faults(result, SIX, length)
+    for pair in PAIRS:
+        check_intersection(model, result, pair, length)
+
+
+@pytest.mark.slow
+def test_six_faults_mesh_identically_at_the_box_corner():
+    model, utm = meshed(SIX, 8000.0)
+    _, local = meshed(SIX, 8000.0, shifted=True)
+    np.testing.assert_array_equal(utm.tets, local.tets)
+    np.testing.assert_array_equal(utm.faces, local.faces)
+    np.testing.assert_array_equal(utm.facet_markers, local.facet_markers)
+    np.testing.assert_allclose(local.points + np.asarray(model.domain.lower), utm.points, rtol=0,
+                               atol=1e-9 * model.domain.diagonal)

@@ -23,7 +23,8 @@ refine length:
    surfaces do cross there);
 2. a node within ``eps`` of a segment it does not end (a T-junction; its
    foot may lie anywhere along the segment) is inserted into that segment (a loop node moves onto the line's chord: a
-   free edge gives way, an intersection line keeps its place);
+   free edge gives way, an intersection line keeps its place) -- but a loop is not pinched where it passes near
+   itself (a narrow finger of the surface);
 3. two segments that cross get a new node at the crossing in both (on the
    line for a line and a loop, the mean of both chords' points for two
    lines: a triple point the resampling stepped over);
@@ -343,6 +344,11 @@ def _t_junctions(table: _Table, members: list[int], sheet, eps: float, tol: floa
         return False
     j, p, t = hits[:, 0].astype(np.int64), ids[hits[:, 1].astype(np.int64)], hits[:, 2]
     away = (segs[j, 0] != p) & (segs[j, 1] != p) & (t > 0.0) & (t < 1.0)
+    # A loop passing near itself (a narrow finger of the surface, thinner still in a curved sheet's map) is not
+    # pinched: that would cut the finger off the surface.
+    for q in np.unique(owner[j[away]]):
+        if table.kinds[q] == LOOP:
+            away &= ~((owner[j] == q) & np.isin(p, table.chains[q]))
     j, p, t = j[away], p[away], t[away]
     if len(j) == 0:
         return False

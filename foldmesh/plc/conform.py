@@ -244,7 +244,7 @@ def with_input_edges(sheet, uv: np.ndarray, xyz: np.ndarray, segments: np.ndarra
     xyz = np.vstack([xyz, vertices[fresh]]) if len(fresh) else xyz
     edges = node[interior_edges(sheet.faces)]
     edges = edges[edges[:, 0] != edges[:, 1]]
-    edges = split_segments(edges, points_on_segments(uv[edges], uv, eps=eps))
+    edges = split_segments(edges, points_on_segments(uv[edges], uv, eps=eps if reach is None else reach))
     edges = np.unique(np.sort(edges, axis=1), axis=0)
     edges = edges[edges[:, 0] != edges[:, 1]]
     edges = edges[~_conflicting(uv, edges, segments, eps)]

@@ -67,3 +67,58 @@ def test_nothing_changes_without_crossings():
     line = Line((0, 1), np.array([[200.0, 500, 0], [500, 500, 0], [800, 500, 0]]), False)
     lines, loops, cuts = arrange_lines([line], [loop], sheets, tol=1e-6)
     assert cuts == {} and lines[0] is line and loops[0] is loop
+
+
+def third_sheet() -> Sheet:
+    """The plane y = 500 (its parameter plane x, z)."""
+    return Sheet("H", 3, "fault", PlaneFrame(np.array([0.0, 500.0, 0.0]), np.array([[1.0, 0, 0], [0, 0, 1],
+                                                                                    [0, -1, 0]])), None, LENGTH)
+
+
+def test_two_lines_crossing_between_nodes_get_one_shared_node():
+    sheets = [square_sheet(), other_sheet(), third_sheet()]
+    # On F (z = 0): F x G along y = 0 ... shifted to y = 300 for the test, F x H along x = 500; their chords cross
+    # at (500, 300) between nodes.
+    a = Line((0, 1), np.array([[100.0, 300, 0], [450, 300, 0], [650, 300, 0], [900, 300, 0]]), False)
+    b = Line((0, 2), np.array([[500.0, 100, 0], [500, 250, 0], [500, 420, 0], [500, 900, 0]]), False)
+    lines, loops, cuts = arrange_lines([a, b], [], sheets, tol=1e-6)
+    assert cuts == {}
+    shared = nodes_of(lines[0]) & nodes_of(lines[1])
+    assert shared == {(500.0, 300.0, 0.0)}
+    # The lines keep their other nodes and places.
+    assert nodes_of(a) <= nodes_of(lines[0]) and nodes_of(b) <= nodes_of(lines[1])
+
+
+def test_a_weld_moves_the_node_for_every_line_it_is_on():
+    sheets = [square_sheet(), other_sheet(), third_sheet()]
+    # Two lines on F whose nodes are 0.05 apart (below the weld reach, 0.2): one node afterwards, in both lines.
+    a = Line((0, 1), np.array([[100.0, 300, 0], [500, 300, 0], [900, 300, 0]]), False)
+    b = Line((0, 2), np.array([[500.05, 300, 0], [500, 600, 0], [500, 900, 0]]), False)
+    lines, _, _ = arrange_lines([a, b], [], sheets, tol=1e-6)
+    assert len(nodes_of(lines[0]) & nodes_of(lines[1])) == 1
+    (node,) = nodes_of(lines[0]) & nodes_of(lines[1])
+    assert np.linalg.norm(np.subtract(node, (500.0, 300.0, 0.0))) <= 0.05 + 1e-12
+
+
+def test_a_node_on_another_segment_becomes_a_node_of_it():
+    sheets = [square_sheet(), other_sheet(), third_sheet()]
+    # b ends 0.05 off a's chord between a's nodes (a T-junction): a gets b's end as a node.
+    a = Line((0, 1), np.array([[100.0, 300, 0], [900, 300, 0]]), False)
+    b = Line((0, 2), np.array([[500.0, 300.05, 0], [500, 900, 0]]), False)
+    lines, _, _ = arrange_lines([a, b], [], sheets, tol=1e-6)
+    assert (500.0, 300.05, 0.0) in nodes_of(lines[0])
+
+
+def test_the_arrangement_is_a_fixed_point_without_crossings_left():
+    sheets = [square_sheet(), other_sheet(), third_sheet()]
+    loop = Line((0, 0), sheets[0].loops[0].copy(), True, np.zeros(0, dtype=np.int64))
+    a = Line((0, 1), np.column_stack([np.linspace(150.0, 1300.0, 7), np.full(7, 0.05), np.zeros(7)]), False)
+    b = Line((0, 2), np.array([[500.0, -200, 0], [500, 250, 0], [500, 420, 0], [500, 900, 0]]), False)
+    lines, loops, _ = arrange_lines([a, b], [loop], sheets, tol=1e-6)
+    again, loops_again, cuts = arrange_lines(lines, loops, sheets, tol=1e-6)
+    assert cuts == {} and all(x is y for x, y in zip(again + loops_again, lines + loops))
+    # Every pair of segments on F either shares a node or does not touch.
+    from foldmesh.geometry.segments import polyline_segments, self_crossings
+    segs = np.vstack([polyline_segments(line.points, line.closed) for line in lines + loops])[:, :, :2]
+    for i, j, s, t in self_crossings(segs, eps=0.0):
+        assert min(s, 1 - s) == 0.0 or min(t, 1 - t) == 0.0
