@@ -139,7 +139,8 @@ def arrange_lines(lines: list[Line], loops: list[Line], sheets, *,
     sheets : list
         For each sheet's parameter map (``to_uv``), refine length and finiteness.
     tol : float
-        Absolute distance under which two nodes are one (the network's snap distance).
+        Absolute distance within which a line segment lies on a loop when lines are cut at the loops (the
+        network's snap distance).
 
     Returns
     -------
@@ -162,7 +163,7 @@ def arrange_lines(lines: list[Line], loops: list[Line], sheets, *,
         changed = False
         changed |= _along_walls(table, sheets)
         for k, sheet in enumerate(sheets):
-            changed |= _arrange_sheet(table, k, sheet, inputs.get(k), tol)
+            changed |= _arrange_sheet(table, k, sheet, inputs.get(k))
         changed_any |= changed
         if not changed:
             break
@@ -236,15 +237,15 @@ def _input_geometry(sheet) -> tuple[np.ndarray, np.ndarray]:
     return vertices[inner], vertices[edges]
 
 
-def _arrange_sheet(table: _Table, k: int, sheet, inputs, tol: float) -> bool:
+def _arrange_sheet(table: _Table, k: int, sheet, inputs) -> bool:
     """One pass of the rules on sheet ``k`` (welds, T-junctions, crossings, input edges); whether anything changed."""
     members = [q for q, pair in enumerate(table.pairs) if k in pair and len(table.chains[q]) >= 2]
     if not members or (len(members) < 2 and inputs is None):
         return False
     eps = LOOP_SNAP * sheet.length
-    steps = [_weld(table, members, sheet, WELD_REACH * eps), _t_junctions(table, members, sheet, eps, tol),
-             _crossings(table, members, sheet, tol),
-             inputs is not None and _input_conflicts(table, members, sheet, inputs, eps, tol)]
+    steps = [_weld(table, members, sheet, WELD_REACH * eps), _t_junctions(table, members, sheet, eps),
+             _crossings(table, members, sheet),
+             inputs is not None and _input_conflicts(table, members, sheet, inputs, eps)]
     return any(steps)
 
 
@@ -331,7 +332,7 @@ def _insert(table: _Table, rows: list) -> None:
         table.chains[q] = _squeeze(ids[np.argsort(position, kind="stable")], table.closed[q])
 
 
-def _t_junctions(table: _Table, members: list[int], sheet, eps: float, tol: float) -> bool:
+def _t_junctions(table: _Table, members: list[int], sheet, eps: float) -> bool:
     """Nodes within ``eps`` of a member segment they do not end become nodes of it (loop nodes move onto lines)."""
     segs, owner, index = _segments(table, members)
     ids = np.unique(segs)
@@ -365,7 +366,7 @@ def _t_junctions(table: _Table, members: list[int], sheet, eps: float, tol: floa
     return True
 
 
-def _crossings(table: _Table, members: list[int], sheet, tol: float) -> bool:
+def _crossings(table: _Table, members: list[int], sheet) -> bool:
     """Member segments that cross away from a shared node get a new node there, in both."""
     segs, owner, index = _segments(table, members)
     xyz = table.nodes[segs]
@@ -391,7 +392,7 @@ def _crossings(table: _Table, members: list[int], sheet, tol: float) -> bool:
     return True
 
 
-def _input_conflicts(table: _Table, members: list[int], sheet, inputs, eps: float, tol: float) -> bool:
+def _input_conflicts(table: _Table, members: list[int], sheet, inputs, eps: float) -> bool:
     """Line nodes where a triangulated sheet's input edges cross its lines, or its input vertices touch them.
 
     The conform stage keeps the input edges as constraints, split at the

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from foldmesh.datatypes import PlaneFrame
 from foldmesh.geometry.resample import subdivide_loop
@@ -122,3 +124,33 @@ def test_the_arrangement_is_a_fixed_point_without_crossings_left():
     segs = np.vstack([polyline_segments(line.points, line.closed) for line in lines + loops])[:, :, :2]
     for i, j, s, t in self_crossings(segs, eps=0.0):
         assert min(s, 1 - s) == 0.0 or min(t, 1 - t) == 0.0
+
+
+def partner(k: int) -> Sheet:
+    """An unbounded vertical plane (it holds one line only, so nothing is arranged on it)."""
+    angle = 0.3 * k
+    axes = np.array([[np.cos(angle), np.sin(angle), 0.0], [0.0, 0.0, 1.0], [np.sin(angle), -np.cos(angle), 0.0]])
+    return Sheet(f"P{k}", k + 1, "fault", PlaneFrame(np.zeros(3), axes), None, LENGTH)
+
+
+polylines = st.lists(st.lists(st.tuples(st.floats(20.0, 980.0), st.floats(20.0, 980.0)), min_size=2, max_size=5),
+                     min_size=2, max_size=4)
+
+
+@settings(max_examples=40, deadline=None)
+@given(polylines)
+def test_random_lines_become_one_planar_arrangement_and_a_fixed_point(nodes):
+    sheets = [square_sheet()] + [partner(k) for k in range(1, len(nodes) + 1)]
+    lines = [Line((0, k + 1), np.column_stack([np.array(p), np.zeros(len(p))]), False) for k, p in enumerate(nodes)
+             if np.linalg.norm(np.diff(np.array(p), axis=0), axis=1).min() > 1.0]
+    loop = Line((0, 0), sheets[0].loops[0].copy(), True, np.zeros(0, dtype=np.int64))
+    out, loops, _ = arrange_lines(lines, [loop], sheets, tol=1e-6)
+    # Every two segments on the sheet that meet share a node there: no crossing, no T-junction left.
+    from foldmesh.geometry.segments import polyline_segments, self_crossings
+    segs = np.vstack([polyline_segments(line.points, line.closed) for line in out + loops])
+    for i, j, s, t in self_crossings(segs[:, :, :2], eps=0.0):
+        ends_i, ends_j = segs[int(i)].round(9).tolist(), segs[int(j)].round(9).tolist()
+        assert any(p in ends_j for p in ends_i)
+    # The result is a fixed point: arranged again, nothing changes.
+    again, loops_again, _ = arrange_lines(out, loops, sheets, tol=1e-6)
+    assert all(x is y for x, y in zip(again + loops_again, out + loops))
