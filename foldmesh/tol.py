@@ -88,7 +88,8 @@ PLANAR_MESH = 1e-9
 LOOP_SNAP = 1e-3
 #: Most passes over all surfaces the constraint arrangement makes before it stops (foldmesh.plc.arrangement): a
 #: pass that changes nothing ends it (a fixed point); each pass only welds, splits and adds nodes at conflicts the
-#: previous one made, so real networks settle in two or three (the SCEC faults: at most four).
+#: previous one made, so real networks settle quickly (the SCEC faults and pairs at 8 to 1 km: at most three passes,
+#: the last one changing nothing).
 ARRANGEMENT_PASSES = 12
 #: How far (in a horizon's median data spacing) from its nearest data point a place still counts as covered by its
 #: data, when the stratigraphic column compares two horizons where both have data: beyond a few spacings the fit

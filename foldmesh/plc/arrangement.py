@@ -45,6 +45,7 @@ surfaces (parts outside dropped), at nodes the arrangement put there.
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass
 
 import numpy as np
@@ -68,6 +69,8 @@ WELD_REACH = 2.0
 WALL, LINE, LOOP = 0, 1, 2
 
 __all__ = ["arrange_lines", "WELD_REACH"]
+
+log = logging.getLogger(__name__)
 
 
 @dataclass
@@ -167,6 +170,9 @@ def arrange_lines(lines: list[Line], loops: list[Line], sheets, *,
         changed_any |= changed
         if not changed:
             break
+    else:
+        # Left as it is: the conform stage names the surface and place of a constraint it cannot keep.
+        log.warning("the constraint arrangement still changed after %d passes", ARRANGEMENT_PASSES)
     if changed_any:
         keep = [q for q, chain in enumerate(table.chains) if len(chain) >= (3 if table.closed[q] else 2)]
         out, count = table.lines(), len(lines)
