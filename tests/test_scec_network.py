@@ -171,7 +171,7 @@ def test_pair_intersection_is_made_of_mesh_edges_on_both_faults(pair, length):
     check_intersection(model, result, pair, length)
 
 
-@pytest.mark.parametrize("length", LENGTHS)
+@pytest.mark.parametrize("length", LENGTHS[:3])  # 8, 4, 2 km: at 1 km a second mesh of each pair costs a minute
 @pytest.mark.parametrize("pair", PAIR_PARAMS)
 def test_pair_meshes_identically_at_the_box_corner(pair, length):
     model, utm = meshed(pair, length)
