@@ -34,6 +34,11 @@ PAIR_PARAMS = [pytest.param(p, id="x".join(p)) for p in PAIRS]
 LENGTHS = [pytest.param(8000.0, id="8km"), pytest.param(4000.0, id="4km", marks=pytest.mark.slow),
            pytest.param(2000.0, id="2km", marks=pytest.mark.slow),
            pytest.param(1000.0, id="1km", marks=pytest.mark.slow)]
+#: Every pair at 8, 4 and 2 km (4x); at 1 km only the hardest pair (Compton x Newport-Inglewood): the other two mesh
+#: there too (benchmarks/bench_scec_network.py) but cost the suite a minute it does not have (15 min budget).
+PAIR_LENGTHS = [pytest.param(pair.values[0], length.values[0], id=f"{length.id}-{pair.id}", marks=length.marks)
+                for pair in PAIR_PARAMS for length in LENGTHS
+                if length.values[0] > 1000.0 or pair.values[0] == ("Compton", "Newport")]
 
 
 def source(name: str):
@@ -154,8 +159,7 @@ def check_intersection(model, result, pair, length: float) -> None:
     assert meshed_length == pytest.approx(exact, rel=1e-3)
 
 
-@pytest.mark.parametrize("length", LENGTHS)
-@pytest.mark.parametrize("pair", PAIR_PARAMS)
+@pytest.mark.parametrize(("pair", "length"), PAIR_LENGTHS)
 def test_pair_meshes_with_its_areas_and_two_sides(pair, length):
     model, result = meshed(pair, length)
     known = KNOWN_OFF_INPUT.get((pair, length))
@@ -164,8 +168,7 @@ def test_pair_meshes_with_its_areas_and_two_sides(pair, length):
         pytest.xfail(known)  # after the areas and the two sides were checked
 
 
-@pytest.mark.parametrize("length", LENGTHS)
-@pytest.mark.parametrize("pair", PAIR_PARAMS)
+@pytest.mark.parametrize(("pair", "length"), PAIR_LENGTHS)
 def test_pair_intersection_is_made_of_mesh_edges_on_both_faults(pair, length):
     model, result = meshed(pair, length)
     check_intersection(model, result, pair, length)
