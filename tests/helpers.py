@@ -10,6 +10,12 @@ import numpy as np
 UTM = (5.5e5, 7.8e6, -1e4)
 
 
+def joined(parts) -> tuple[np.ndarray, np.ndarray]:
+    """One vertex/face set of several (vertices, faces) meshes, face indices shifted."""
+    offsets = np.cumsum([0] + [len(v) for v, _ in parts[:-1]])
+    return np.vstack([v for v, _ in parts]), np.vstack([f + n for (_, f), n in zip(parts, offsets)])
+
+
 def tet_face_keys(tets: np.ndarray) -> np.ndarray:
     """Sorted vertex triples of every face of every tet, shape (4m, 3)."""
     faces = np.concatenate([tets[:, [1, 2, 3]], tets[:, [0, 2, 3]], tets[:, [0, 1, 3]], tets[:, [0, 1, 2]]])

@@ -13,7 +13,7 @@ from foldmesh.errors import ModelError
 from foldmesh.geometry.quality import triangle_areas
 from foldmesh.io.load import split_sources
 from foldmesh.model import Box, MeshOptions, Model, SurfaceSpec, load_model
-from helpers import UTM
+from helpers import UTM, joined
 
 
 def planar_piece(corner, along, across, nu: int, nv: int):
@@ -34,12 +34,7 @@ PIECES = [planar_piece((600, 725, -700), (50, 37.5, 0), (0, 0, 50), 4, 3),
 
 
 def three_piece_fault():
-    vertices, faces, n = [], [], 0
-    for v, f in PIECES:
-        vertices.append(v)
-        faces.append(f + n)
-        n += len(v)
-    return np.vstack(vertices), np.vstack(faces)
+    return joined(PIECES)
 
 
 def write_tsurf(path, vertices, faces, name="F") -> None:

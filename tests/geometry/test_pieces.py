@@ -8,6 +8,7 @@ from hypothesis import strategies as st
 
 from foldmesh.geometry.pieces import piece_labels, split_pieces
 from foldmesh.geometry.quality import triangle_areas
+from helpers import joined
 
 
 def grid(nu: int, nv: int, size: float, offset) -> tuple[np.ndarray, np.ndarray]:
@@ -16,15 +17,6 @@ def grid(nu: int, nv: int, size: float, offset) -> tuple[np.ndarray, np.ndarray]
     idx = np.arange((nu + 1) * (nv + 1)).reshape(nu + 1, nv + 1)
     a, b, c, d = idx[:-1, :-1].ravel(), idx[1:, :-1].ravel(), idx[1:, 1:].ravel(), idx[:-1, 1:].ravel()
     return pts, np.vstack([np.column_stack([a, b, c]), np.column_stack([a, c, d])])
-
-
-def joined(parts):
-    vertices, faces, n = [], [], 0
-    for v, f in parts:
-        vertices.append(v)
-        faces.append(f + n)
-        n += len(v)
-    return np.vstack(vertices), np.vstack(faces)
 
 
 def test_pieces_largest_first_with_exact_vertices():
