@@ -102,25 +102,33 @@ class HeightField:
         q = (np.asarray(uv, dtype=float).reshape(-1, 2) - self.center) / self.scale
         if self._local is None:
             out = self._global(q)
-        else:
+        elif self._global is None:
             out = self._local(q)
-            if self._global is not None:
-                out = self._blend_far_field(q, out)
+        else:
+            out = self._blend_far_field(q)
         out = out * self.scale
         return out if self.offset is None else out + self.offset
 
-    def _blend_far_field(self, q: np.ndarray, out: np.ndarray) -> np.ndarray:
+    def _blend_far_field(self, q: np.ndarray) -> np.ndarray:
         # Far from the data, blend into a global spline on a thinned cloud so
         # that the extension is smooth instead of following whichever local
-        # neighbour set happens to be nearest.
+        # neighbour set happens to be nearest.  Where the blend is all global
+        # (beyond 8 spacings) the local spline is not evaluated: (1 - 1) * local
+        # + 1 * global is the global value, bit for bit.
         d, _ = self._tree.query(q)
         s = self.spacing / self.scale
         t = np.clip((d - 2 * s) / (6 * s), 0.0, 1.0)
         beta = t * t * (3 - 2 * t)
-        far = beta > 0
+        near, far = beta < 1, beta > 0
+        local = self._local(q[near])
+        out = np.empty((len(q),) + local.shape[1:])
+        out[near] = local
         if np.any(far):
+            glob = self._global(q[far])
             b = beta[far].reshape((-1,) + (1,) * (out.ndim - 1))
-            out[far] = (1 - b) * out[far] + b * self._global(q[far])
+            band = near[far]  # the far points where the local spline still counts
+            out[far & near] = (1 - b[band]) * out[far & near] + b[band] * glob[band]
+            out[far & ~near] = glob[~band]
         return out
 
     def distance_to_data(self, uv: np.ndarray) -> np.ndarray:

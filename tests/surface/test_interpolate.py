@@ -44,6 +44,23 @@ def test_tps_reproduces_a_plane_everywhere_including_far_outside_the_data(n):
     assert np.abs(field(query) - plane_height(query)).max() < 1e-8
 
 
+def test_far_from_large_data_the_field_is_the_global_spline_and_blends_continuously():
+    """Above GLOBAL_LIMIT points: the local spline near the data, the thinned global one beyond 8 spacings (to the
+    bit: the local spline is not evaluated there), a smooth blend between, whatever the batch of queries."""
+    uv = _scattered(GLOBAL_LIMIT + 400)
+    field = fit_height(uv, _wavy(uv))
+    far = np.array([[-400.0, 500.0], [1500.0, -300.0], [2000.0, 2000.0]])
+    glob = field._global((far - field.center) / field.scale) * field.scale
+    np.testing.assert_array_equal(field(far), glob)
+    # Along a ray leaving the data, the field is continuous through the blend (0.1 m steps of a 130 m relief).
+    ray = np.column_stack([np.linspace(900.0, 1300.0, 4001), np.full(4001, 500.0)])
+    jumps = np.abs(np.diff(field(ray)))
+    assert jumps.max() < 0.05
+    # One query at a time or all together: the same values to rounding (near, blended and far points in a batch).
+    mixed = np.vstack([uv[:3], ray[::500], far])
+    np.testing.assert_allclose(np.concatenate([field(p[None]) for p in mixed]), field(mixed), rtol=0, atol=1e-9)
+
+
 def test_tps_error_on_a_quadratic_is_small_and_shrinks_with_the_spacing():
     """Not exact (a quadratic has bending energy); measured: 0.035 at spacing 53, 3e-4 at 26 (values up to 320)."""
     query = np.random.default_rng(1).random((2000, 2)) * 800 + 100
