@@ -180,6 +180,7 @@ def fit_report(fit, points, faces, *, origin=(0.0, 0.0, 0.0), requested=None) ->
         out["smoothing"] = {"requested": requested, "used": fit.smoothing}
     if fit.fit_misfit is not None:
         out["fit_misfit"] = {"rms": fit.fit_misfit["rms"], "max": fit.fit_misfit["max"],
+                             "points": fit.fit_misfit.get("points"),
                              "where": (np.asarray(fit.fit_misfit["where"]) + np.asarray(origin)).tolist()}
     return out
 

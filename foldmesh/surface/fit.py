@@ -37,6 +37,8 @@ FAULT_BLOCK_SHARE = 0.98
 FACE_NEIGHBOURS = 8
 #: Points of a surface's data that decide which side of a fault it lies on (a sample is enough).
 SIDE_SAMPLE = 2000
+#: Data points on which an interpolating spline's misfit (rounding: a check of its solves) is measured.
+FIT_CHECK_SAMPLE = 2000
 
 
 def fit_surface(spec: SurfaceSpec, data: PointCloud | TriSurface, *, model: Model, box: Box, origin,
@@ -180,9 +182,14 @@ def _fit_height_field(spec: SurfaceSpec, pts: np.ndarray, marker: int, length: f
     loop = routing.planar_loop(method, uv_m, frame.to_model(np.column_stack([uv_m, w_m])), spec.name)
     loops = () if spec.extend else (frame.to_model(np.column_stack([uv_m[loop], height(uv_m[loop])])),)
     sheet = Sheet(spec.name, marker, spec.role, frame, height, length, loops)
-    residual = np.abs(height(uv_m) - w_m)
-    worst = int(np.argmax(residual))
-    misfit = {"rms": float(np.sqrt(np.mean(residual**2))), "max": float(residual[worst]),
+    # An interpolating spline meets its data to rounding: its misfit is a check of the solves, made on an evenly
+    # strided sample of the data; with smoothing, the misfit is the fit's and is measured on every point.
+    checked = np.arange(len(uv_m))
+    if height.smoothing == 0 and len(checked) > FIT_CHECK_SAMPLE:
+        checked = checked[:: -(-len(checked) // FIT_CHECK_SAMPLE)]
+    residual = np.abs(height(uv_m[checked]) - w_m[checked])
+    worst = checked[int(np.argmax(residual))]
+    misfit = {"rms": float(np.sqrt(np.mean(residual**2))), "max": float(residual.max()), "points": len(checked),
               "where": frame.to_model(np.array([[*uv_m[worst], w_m[worst]]]))[0]}
     if spec.smoothing == "auto":
         log.info("surface %r: smoothing %.3g chosen by generalized cross-validation (data misfit rms %.3g, max %.3g)",

@@ -41,8 +41,11 @@ class FittedSurface:
         "auto"``); None where the lift is not a height field.
     fit_misfit : dict or None
         Misfit of the (merged) data to the fitted height field: ``rms``,
-        ``max`` (model units) and ``where`` (the worst point, local
-        coordinates); None where the lift is not a height field.
+        ``max`` (model units), ``where`` (the worst point, local
+        coordinates) and ``points`` (the data points measured: all of them
+        with smoothing, an even sample of ``FIT_CHECK_SAMPLE`` for an
+        interpolating spline, whose misfit is rounding); None where the lift
+        is not a height field.
     pending : bool
         A folded sheet that faults may bound: fitted at the longest
         extension, its reach still to be decided

@@ -99,6 +99,29 @@ def test_the_sheet_interpolates_its_data(anticline_and_fault):
     assert np.abs(fitted[0].sheet.offset(truth)).max() < 0.5
 
 
+@pytest.mark.parametrize("smoothing", [0.0, 1e-4], ids=["interpolating", "smoothed"])
+def test_the_fit_misfit_is_measured_on_every_point_with_smoothing_and_on_a_sample_without(smoothing):
+    """With smoothing the misfit is the fit's, on every data point; an interpolating spline's is rounding, a check
+    of its solves on an even sample of at most FIT_CHECK_SAMPLE points (of ~4,500: every third)."""
+    from foldmesh.surface.fit import FIT_CHECK_SAMPLE
+
+    cloud = _horizon_cloud(4500, seed=3) + UTM
+    model = _model(SurfaceSpec("H", data=PointCloud(cloud), smoothing=smoothing))
+    (fit,), (data,), _ = _fit_all(model)
+    misfit = fit.fit_misfit
+    distinct = fit.points - fit.duplicates_merged  # near-duplicates of the random cloud merged first
+    assert distinct > 4400
+    assert misfit["points"] == (distinct if smoothing > 0 else len(range(0, distinct, 3)))
+    assert smoothing > 0 or misfit["points"] <= FIT_CHECK_SAMPLE
+    residual = np.abs(fit.sheet.offset(data.points))
+    if smoothing == 0:
+        assert misfit["max"] < 1e-6 * model.domain.diagonal and residual.max() < 1e-6 * model.domain.diagonal
+    else:  # every point measured: the reported max is the largest residual of all, and sits where reported
+        assert misfit["max"] == pytest.approx(residual.max(), rel=1e-6) and misfit["max"] > 1e-3
+        worst = data.points[np.argmax(residual)]
+        np.testing.assert_allclose(misfit["where"], worst, atol=1e-6 * model.domain.diagonal)
+
+
 def test_the_data_loop_surrounds_the_data(anticline_and_fault):
     from foldmesh.boundary import points_in_loop
 
