@@ -21,6 +21,7 @@ from foldmesh.plc.network import (Line, insert_triple_points, intersection_lines
                                   onto_walls, snap_to_walls)
 from foldmesh.plc.wells import WellChains, snap_crossings, well_chains
 from foldmesh.surface import MappedSheet, MeshSheet, kept_side
+from foldmesh.surface.sheet import working_corners
 from foldmesh.tol import WELL_LINE_SNAP, Tolerance
 
 __all__ = ["Network", "build_network", "check_horizon_crossings"]
@@ -80,7 +81,7 @@ def build_network(sheets, sides: dict, box: Box, *, wells=(), well_lengths=(), o
     margin = max(s.length for s in sheets)
     clip_lower = np.subtract(box.lower, tol.line_reach * margin)
     clip_upper = np.add(box.upper, tol.line_reach * margin)
-    corners = box.grown(tol.working_reach * margin).corners
+    corners = working_corners(box, margin, tol)
     meshes = [s.working_mesh(corners, 0.5 * s.length) for s in sheets]
     bounds = np.array([[v.min(axis=0), v.max(axis=0)] for v, _ in meshes])
     lines = intersection_lines(meshes, bounds, clip_lower=clip_lower, clip_upper=clip_upper,

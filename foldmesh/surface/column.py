@@ -35,7 +35,7 @@ from foldmesh.errors import ModelError
 from foldmesh.io.load import data_points
 from foldmesh.model import Box, Model
 from foldmesh.surface.fit import kept_side
-from foldmesh.surface.sheet import Sheet
+from foldmesh.surface.sheet import Sheet, working_corners
 from foldmesh.tol import COLUMN_FOOTPRINT, COLUMN_NOISE, Tolerance
 
 __all__ = ["Column", "resolve_column", "CONTRADICTION_SHARE", "CONSTRAINED_SHARE", "MIN_OVERLAP"]
@@ -142,7 +142,9 @@ def resolve_column(model: Model, fitted, data, sides: dict, box: Box, *, origin,
     given = column.order is not None
     order = [n for n in column.order if n in names] if given else _infer_order(horizons, sheets, tol)
     ranked = sorted(horizons, key=lambda h: order.index(sheets[h.index].name))
-    context = _Context(list(sheets), sides, box, np.asarray(origin, dtype=float), tol)
+    reach = max([s.length for s in sheets] + [model.mesh.refine_length])  # the walls mesh at refine_length
+    context = _Context(list(sheets), sides, box, np.asarray(origin, dtype=float), tol,
+                       working_corners(box, reach, tol))
     if given:
         _check_order(ranked, context)
     changes, warnings = [], []
@@ -195,6 +197,8 @@ class _Context:
     box: Box
     origin: np.ndarray
     tol: Tolerance
+    #: The region of the working meshes (the intersection stage's: the column's meshes are made once for both).
+    corners: np.ndarray | None = None
 
     def bound(self, a: _Horizon, b: _Horizon) -> bool:
         """Whether one of the two already ends against the other."""
@@ -346,13 +350,17 @@ def _cut_area(h: _Horizon, other: _Horizon, up: float, context: _Context, *, cle
     With ``clearance``: closer than that to ``other``, or on its wrong side.
     """
     sheet = h.sheet
-    vertices, triangles = sheet.working_mesh(context.box.corners, 0.5 * sheet.length)
+    vertices, triangles = sheet.working_mesh(context.corners, 0.5 * sheet.length)
     centroids = vertices[triangles].mean(axis=1)
-    inside = context.box.contains(centroids) & context.kept(centroids, h, other)
+    inside = context.box.contains(centroids)
+    inside[inside] = context.kept(centroids[inside], h, other)
     triangles = triangles[inside]
     corner = vertices[triangles]
     areas = 0.5 * np.linalg.norm(np.cross(corner[:, 1] - corner[:, 0], corner[:, 2] - corner[:, 0]), axis=1)
-    wrong = _height_above(other, vertices) * up < (clearance if clearance > 0 else -context.tol.snap_distance)
+    used = np.unique(triangles)  # the working mesh reaches past the walls: only the vertices inside count
+    wrong = np.zeros(len(vertices), dtype=bool)
+    wrong[used] = _height_above(other, vertices[used]) * up < (clearance if clearance > 0
+                                                               else -context.tol.snap_distance)
     share = wrong[triangles].mean(axis=1)
     cut = areas * share
     area = float(cut.sum())

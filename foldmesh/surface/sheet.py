@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.spatial import ConvexHull
@@ -12,7 +12,7 @@ from foldmesh.surface.interpolate import HeightField
 from foldmesh.geometry.resample import subdivide_loop
 from foldmesh.surface.triangulate import grid_mesh, triangulate
 
-__all__ = ["Sheet", "box_face_sheets", "BOX_FACE_NAMES"]
+__all__ = ["Sheet", "box_face_sheets", "working_corners", "BOX_FACE_NAMES"]
 
 BOX_FACE_NAMES = ("domain_xmin", "domain_xmax", "domain_ymin", "domain_ymax", "domain_zmin", "domain_zmax")
 
@@ -48,6 +48,8 @@ class Sheet:
     height: HeightField | None
     length: float
     loops: tuple = ()
+    #: Working meshes made so far, by region and spacing (the column stage and the intersection stage share them).
+    _working: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     @property
     def finite(self) -> bool:
@@ -103,8 +105,19 @@ class Sheet:
     def working_mesh(self, corners: np.ndarray, spacing: float) -> tuple[np.ndarray, np.ndarray]:
         """A grid mesh of the sheet covering the projection of ``corners`` (k, 3).
 
-        Planar sheets need only two triangles, curved ones a grid of ``spacing``.
+        Planar sheets need only two triangles, curved ones a grid of ``spacing``
+        (a finite sheet: its loop triangulated at ``spacing``).  Made once per
+        region and spacing (the arrays are read-only: they are shared).
         """
+        key = (None if self.finite or corners is None else np.asarray(corners, dtype=float).tobytes(),
+               float(spacing))
+        if key not in self._working:
+            vertices, triangles = self._working_mesh(corners, spacing)
+            vertices.flags.writeable = triangles.flags.writeable = False
+            self._working[key] = (vertices, triangles)
+        return self._working[key]
+
+    def _working_mesh(self, corners: np.ndarray, spacing: float) -> tuple[np.ndarray, np.ndarray]:
         if self.finite:
             ring = subdivide_loop(self.to_uv(self.loops[0]), spacing)
             index = np.arange(len(ring))
@@ -116,6 +129,13 @@ class Sheet:
         step = spacing if self.height is not None else float(np.max(upper - lower))
         grid_uv, triangles = grid_mesh(lower, upper, step)
         return self.lift(grid_uv), triangles
+
+
+def working_corners(box, length: float, tol) -> np.ndarray:
+    """The corners (8, 3) of the region the working meshes cover: the domain grown by ``tol.working_reach`` times
+    ``length``, the longest refine length of the model's surfaces and walls (see :func:`foldmesh.plc.build_network`).
+    """
+    return box.grown(tol.working_reach * length).corners
 
 
 def box_face_sheets(lower, upper, *, first_marker: int, length: float) -> list[Sheet]:

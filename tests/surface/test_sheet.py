@@ -149,6 +149,44 @@ def test_working_meshes_planar_two_triangles_curved_a_grid_finite_its_loop():
     assert np.abs(finite.offset(vertices)).max() < 1e-8
 
 
+def test_a_working_mesh_is_made_once_per_region_and_spacing_and_shared_read_only():
+    sheet, _ = _curved_sheet()
+    vertices, triangles = sheet.working_mesh(_corners(), 200.0)
+    again = sheet.working_mesh(_corners().copy(), 200.0)
+    assert again[0] is vertices and again[1] is triangles  # the same region and spacing: not lifted again
+    with pytest.raises(ValueError):
+        vertices[0, 0] = 1.0  # shared by the column and the intersection stages: nobody may change it
+    finer = sheet.working_mesh(_corners(), 100.0)
+    wider = sheet.working_mesh(_corners(LOWER - 500.0, UPPER + 500.0), 200.0)
+    assert len(finer[0]) > len(vertices) and len(wider[0]) > len(vertices)
+    # A replaced sheet (another height field) has its own meshes.
+    from dataclasses import replace
+
+    flat = replace(sheet, height=None)
+    assert len(flat.working_mesh(_corners(), 200.0)[1]) == 2
+
+
+def test_the_column_and_intersection_stages_lift_each_working_mesh_once(monkeypatch):
+    """The column stage measures crossings on the working meshes build_network then intersects: each sheet's
+    mesh is made once in a run (the demo: three horizons in an inferred column, a fault, six walls)."""
+    from foldmesh.datasets import demo_model
+    from foldmesh.pipeline import mesh
+
+    made = []
+    original = Sheet._working_mesh
+
+    def counted(self, corners, spacing):
+        made.append((self.name, spacing, None if corners is None else np.asarray(corners).tobytes()))
+        return original(self, corners, spacing)
+
+    monkeypatch.setattr(Sheet, "_working_mesh", counted)
+    model, _ = demo_model(refine_length=200.0, points_per_surface=2500)  # above GLOBAL_LIMIT: local splines
+    result = mesh(model, isolate=False)
+    assert result.summary["stratigraphy"]["order_inferred"]
+    assert len(made) == len({(name, spacing) for name, spacing, _ in made})  # one region, one lift per sheet
+    assert {name for name, _, _ in made} >= {"H1", "H2", "H3", "F1"}
+
+
 def test_a_sheet_in_utm_coordinates_behaves_as_the_local_one():
     sheet, points = _curved_sheet()
     shifted_points = points + np.asarray(UTM)
