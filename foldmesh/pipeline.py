@@ -13,6 +13,7 @@ from __future__ import annotations
 import logging
 import time
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field, replace
 
@@ -25,7 +26,7 @@ from foldmesh.geometry.quality import measure_quality
 from foldmesh.geometry.warmup import compile_kernels
 from foldmesh.io.load import load_surface, load_well, split_sources
 from foldmesh.model import Model
-from foldmesh.report.summary import build_summary
+from foldmesh.report.summary import build_summary, mesh_misfit
 from foldmesh.tol import Tolerance
 
 __all__ = ["mesh", "compare", "MeshResult", "STAGES"]
@@ -164,7 +165,14 @@ def mesh(model: Model, *, progress: Progress | None = None, isolate: bool = True
     mesher = volume.MESHER_NAMES[model.mesh.mesher]
     with timer.stage("volume", f"{mesher} on {len(assembled.plc.triangles)} triangles (estimate: at most "
                                f"~{size.tets:,} tetrahedra)"):
-        tetra = volume.mesh_volume(assembled.plc, model.mesh, isolate=isolate, tol=tol, progress=timer.notes("volume"))
+        # The mesher runs in a child process: meanwhile this one measures the PLC's misfit to the data (the mesh's
+        # marked faces are the PLC's triangles) and loads what the later stages need.
+        with _Meanwhile(enabled=isolate) as meanwhile:
+            plc_misfit = (meanwhile.submit(mesh_misfit, assembled.plc.vertices, assembled.plc.triangles,
+                                           assembled.plc.markers, sheets, data, box) if data else None)
+            meanwhile.submit(_prepare_later_stages)
+            tetra = volume.mesh_volume(assembled.plc, model.mesh, isolate=isolate, tol=tol,
+                                       progress=timer.notes("volume"))
     with timer.stage("optimize", f"element optimisation ({model.mesh.optimize})"):
         optimized = volume.optimize_volume(tetra, assembled.plc, model.mesh, isolate=isolate)
         tetra = optimized.mesh
@@ -179,9 +187,62 @@ def mesh(model: Model, *, progress: Progress | None = None, isolate: bool = True
         checks += ["wells_are_mesh_edges"] if assembled.well_ids else []
     summary = build_summary(model, fitted, sheets, sides, network, assembled, tetra, regions, volumes, quality,
                             checks, wells_report, timer.timings, tol, optimized=optimized, column=column, data=data,
-                            origin=origin, pieces=sources.pieces, meshed=run.surfaces)
+                            origin=origin, pieces=sources.pieces, meshed=run.surfaces,
+                            plc_misfit=plc_misfit.result() if plc_misfit is not None else None)
     summary["estimate"] = {**asdict(size), "elements": size.elements}
     return _result(tetra, regions, assembled, summary, origin, model.export)
+
+
+class _Meanwhile:
+    """Jobs that do not need the volume mesh, run on one thread while the mesher's child process works.
+
+    The main thread only waits for the child then, so the jobs take no wall time of their own; each runs numba
+    with one thread (the mesher has the other core).  Every job has finished when the block ends (its error is
+    raised by ``result()``).  Not enabled (the mesher in this process): a job runs when its result is asked for.
+    """
+
+    def __init__(self, *, enabled: bool):
+        self._pool = ThreadPoolExecutor(1, thread_name_prefix="foldmesh-meanwhile") if enabled else None
+
+    def submit(self, function, *args):
+        if self._pool is None:
+            return _Later(function, args)
+        return self._pool.submit(_one_thread, function, *args)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=exc[0] is not None)
+        return False
+
+
+class _Later:
+    """A job run when its result is first asked for."""
+
+    def __init__(self, function, args):
+        self._call = lambda: function(*args)
+
+    def result(self):
+        value = self._call()
+        self._call = lambda: value
+        return value
+
+
+def _one_thread(function, *args):
+    import numba
+
+    numba.set_num_threads(1)  # thread-local: the main thread keeps every core for the stages after the mesher
+    return function(*args)
+
+
+def _prepare_later_stages() -> None:
+    """Load what the stages after the mesher use: their numba kernels from the cache, the VTK writers."""
+    if kernels_cached():
+        compile_kernels()  # every kernel called once on tiny inputs: loaded from numba's cache
+    import pyvista  # noqa: F401  (writes mesh.vtu and surfaces.vtu)
+    from vtkmodules import vtkIOXML  # noqa: F401
 
 
 def _result(tetra, regions, assembled, summary: dict, origin: np.ndarray, export: tuple[str, ...]) -> MeshResult:

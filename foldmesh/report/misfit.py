@@ -59,7 +59,8 @@ def read_clouds(summary: dict, surface_names: dict[int, str]) -> tuple[dict[int,
     return clouds, missing
 
 
-def surface_misfit(mesh: TetMesh, clouds: dict[int, np.ndarray], box: tuple | None) -> dict[int, dict]:
+def surface_misfit(mesh: TetMesh, clouds: dict[int, np.ndarray], box: tuple | None, *,
+                   center: np.ndarray | None = None) -> dict[int, dict]:
     """Distances of each surface's input points (inside ``box``) to the surface's meshed triangles.
 
     Parameters
@@ -69,6 +70,8 @@ def surface_misfit(mesh: TetMesh, clouds: dict[int, np.ndarray], box: tuple | No
         Facet marker -> (q, 3) points.
     box : sequence of 6 floats, optional
         ``xmin ymin zmin xmax ymax zmax``; points outside are left out.
+    center : (3,) float, optional
+        Where the distances are measured from (for precision); default the centre of the mesh's points.
 
     Returns
     -------
@@ -77,7 +80,8 @@ def surface_misfit(mesh: TetMesh, clouds: dict[int, np.ndarray], box: tuple | No
         input point farthest from its surface) and ``histogram`` (bins shared by all surfaces), plus
         ``distances`` ((inside,) float, not for JSON).
     """
-    center = 0.5 * (mesh.points.min(axis=0) + mesh.points.max(axis=0))
+    if center is None:
+        center = 0.5 * (mesh.points.min(axis=0) + mesh.points.max(axis=0))
     out = {}
     for marker, cloud in sorted(clouds.items()):
         faces = mesh.faces[mesh.facet_markers == marker]

@@ -21,7 +21,7 @@ __all__ = ["build_summary", "fit_report", "piece_report", "model_dict", "column_
 
 def build_summary(model: Model, fitted, sheets, sides: dict, network, assembled, tetra, regions, volumes, quality,
                   checks, wells, timings, tol, optimized=None, column=None, data=None, origin=(0.0, 0.0, 0.0),
-                  pieces=(), meshed=None) -> dict:
+                  pieces=(), meshed=None, plc_misfit=None) -> dict:
     """The summary of one run (local coordinates), as written to summary.json.
 
     Parameters
@@ -60,13 +60,22 @@ def build_summary(model: Model, fitted, sheets, sides: dict, network, assembled,
     meshed : sequence of SurfaceSpec, optional
         The surfaces as meshed, in the order of ``fitted`` (a multi-piece source split into its pieces); default
         ``model.surfaces``.
+    plc_misfit : dict, optional
+        :func:`mesh_misfit` of the PLC's triangles (measured while the mesher ran): used when the marked faces are
+        those triangles (:func:`same_faces`), else the misfit is measured on the faces.
     """
     from foldmesh import __version__
 
     points, faces, markers = tetra.points, regions.faces, regions.facet_markers
     areas = triangle_areas(points, faces)
     origin = np.asarray(origin, dtype=float)
-    misfit = _mesh_misfit(points, faces, markers, sheets, data, model.domain.shifted(-origin)) if data else {}
+    box = model.domain.shifted(-origin)
+    if not data:
+        misfit = {}
+    elif plc_misfit is not None and same_faces(points, faces, markers, assembled.plc):
+        misfit = plc_misfit  # measured on the PLC while the mesher ran: its triangles are the mesh's marked faces
+    else:
+        misfit = mesh_misfit(points, faces, markers, sheets, data, box)
     surfaces = []
     for k, sheet in enumerate(sheets):
         if any(entry["marker"] == sheet.marker for entry in surfaces):
@@ -117,14 +126,36 @@ def build_summary(model: Model, fitted, sheets, sides: dict, network, assembled,
     }
 
 
-def _mesh_misfit(points, faces, markers, sheets, data, box) -> dict:
-    """Facet marker -> distance statistics of the surface's data inside the domain to its meshed triangles."""
+def mesh_misfit(points, faces, markers, sheets, data, box) -> dict:
+    """Facet marker -> distance statistics of the surface's data inside the domain to its meshed triangles.
+
+    The numbers depend only on the triangles as sets of points: each triangle's vertices are taken in sorted order
+    and the distances measured about the box's centre, so the PLC's triangles (measured while the mesher runs)
+    give the mesh's marked faces' misfit bit for bit.
+    """
     from foldmesh.datatypes import PointCloud
     from foldmesh.report.misfit import surface_misfit
 
     clouds = {sheets[k].marker: (d.points if isinstance(d, PointCloud) else d.vertices) for k, d in enumerate(data)}
-    mesh = SimpleNamespace(points=points, faces=faces, facet_markers=markers)
-    return surface_misfit(mesh, clouds, list(box.lower) + list(box.upper))
+    mesh = SimpleNamespace(points=points, faces=np.sort(faces, axis=1), facet_markers=markers)
+    centre = 0.5 * (np.asarray(box.lower, dtype=float) + np.asarray(box.upper, dtype=float))
+    return surface_misfit(mesh, clouds, list(box.lower) + list(box.upper), center=centre)
+
+
+def same_faces(points, faces, markers, plc) -> bool:
+    """Whether the marked faces are the PLC's triangles with their markers, on the PLC's vertices (TetGen with
+    preserved facets, and the optimisation after it, keep them; fTetWild does not)."""
+    n = len(plc.vertices)
+    if len(faces) != len(plc.triangles) or len(points) < n or not np.array_equal(points[:n], plc.vertices):
+        return False
+    if len(faces) and int(faces.max()) >= n:
+        return False
+
+    def rows(triangles, ids):
+        table = np.column_stack([np.sort(triangles, axis=1), ids]).astype(np.int64)
+        return table[np.lexsort(table.T[::-1])]
+
+    return bool(np.array_equal(rows(faces, markers), rows(plc.triangles, plc.markers)))
 
 
 def column_report(model: Model, column) -> dict | None:

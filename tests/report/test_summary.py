@@ -175,3 +175,41 @@ def test_fit_report_of_a_surface_inside_its_data_is_not_extended():
     assert report["extension"] == {"extended": False, "area": 0.0, "fraction": 0.0,
                                    "max_distance_to_data": pytest.approx(0.0, abs=1e-9)}
     assert report["loops"] == [40]
+
+
+def test_the_misfit_measured_on_the_plc_while_the_mesher_runs_is_the_misfit_of_the_marked_faces():
+    """summary.json's misfit is measured on the PLC during the volume stage: the marked faces are its triangles
+    (TetGen keeps the facets, the optimisation every marked triangle), and the numbers are the faces' bit for bit."""
+    from types import SimpleNamespace
+
+    from foldmesh.datasets import demo_model
+    from foldmesh.pipeline import mesh
+    from foldmesh.report.summary import mesh_misfit, same_faces
+
+    model, _ = demo_model(refine_length=200.0)
+    result = mesh(model)
+    markers = {name: marker for marker, name in result.surface_names.items()}
+    sheets = [SimpleNamespace(marker=markers[s.name]) for s in model.surfaces]
+    data = [s.data for s in model.surfaces]
+    assert same_faces(result.points, result.faces, result.facet_markers, result.plc)
+    on_plc = mesh_misfit(result.plc.vertices, result.plc.triangles, result.plc.markers, sheets, data, model.domain)
+    on_faces = mesh_misfit(result.points, result.faces, result.facet_markers, sheets, data, model.domain)
+    assert set(on_plc) == set(on_faces) == {sheet.marker for sheet in sheets}
+    for marker, stats in on_faces.items():
+        for key in ("points", "inside", "rms", "mean", "p99", "max", "where"):
+            assert on_plc[marker][key] == stats[key]
+        np.testing.assert_array_equal(on_plc[marker]["distances"], stats["distances"])
+        entry = next(e for e in result.summary["surfaces"] if e["marker"] == marker)
+        # The run's data are snapped on loading (foldmesh.io.load) and measured in local coordinates.
+        assert entry["misfit"]["rms"] == pytest.approx(stats["rms"], abs=1e-6 * model.domain.diagonal)
+        assert entry["misfit"]["max"] == pytest.approx(stats["max"], abs=1e-6 * model.domain.diagonal)
+    # Faces that are not the PLC's triangles (another marker, another triangle, another vertex) are told apart.
+    changed = result.facet_markers.copy()
+    changed[0] = changed[-1] if changed[-1] != changed[0] else changed[0] + 1
+    assert not same_faces(result.points, result.faces, changed, result.plc)
+    other = result.faces.copy()
+    other[0, 0] = next(v for v in range(len(result.plc.vertices)) if v not in other[0])
+    assert not same_faces(result.points, other, result.facet_markers, result.plc)
+    moved = result.points.copy()
+    moved[result.faces[0, 0]] += 1e-6
+    assert not same_faces(moved, result.faces, result.facet_markers, result.plc)
