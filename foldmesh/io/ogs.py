@@ -33,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
-from foldmesh.io.vtu import VTK_LINE, VTK_TRIANGLE, save_xml, unstructured_grid
+from foldmesh.io.vtu import VTK_LINE, VTK_TRIANGLE, write_unstructured
 
 __all__ = ["write_boundary_meshes", "write_well_meshes", "edge_elements", "safe_file_stem", "surface_file_stems"]
 
@@ -87,15 +87,14 @@ def write_boundary_meshes(directory, points: np.ndarray, material_ids: np.ndarra
         sel = np.flatnonzero(facet_markers == marker)
         nodes = sides.nodes[sel]
         bulk_nodes, local = np.unique(nodes, return_inverse=True)
-        grid = unstructured_grid(points[bulk_nodes], local.reshape(-1, 3), VTK_TRIANGLE)
-        grid.point_data["bulk_node_ids"] = bulk_nodes.astype(np.uint64)
         bulk = sides.bulk[sel]
-        grid.cell_data["bulk_element_ids"] = bulk.astype(np.uint64)
-        grid.cell_data["bulk_face_ids"] = sides.ogs_faces[sel].astype(np.uint64)
-        grid.cell_data["MaterialIDs"] = np.asarray(material_ids)[bulk].astype(np.int32)
-        grid.cell_data["FacetMarkers"] = np.full(len(sel), marker, dtype=np.int32)
         path = directory / f"{stem}.vtu"
-        save_xml(grid, path)
+        write_unstructured(path, points[bulk_nodes], local.reshape(-1, 3), VTK_TRIANGLE,
+                           point_data={"bulk_node_ids": bulk_nodes.astype(np.uint64)},
+                           cell_data={"bulk_element_ids": bulk.astype(np.uint64),
+                                      "bulk_face_ids": sides.ogs_faces[sel].astype(np.uint64),
+                                      "MaterialIDs": np.asarray(material_ids)[bulk].astype(np.int32),
+                                      "FacetMarkers": np.full(len(sel), marker, dtype=np.int32)})
         written.append(path)
     return written
 
@@ -149,11 +148,10 @@ def write_well_meshes(directory, points: np.ndarray, tets: np.ndarray, wells: di
     for k, (name, segments) in enumerate(wells.items()):
         segments = np.asarray(segments, dtype=np.int64).reshape(-1, 2)
         bulk_nodes, local = np.unique(segments, return_inverse=True)
-        grid = unstructured_grid(points[bulk_nodes], local.reshape(-1, 2), VTK_LINE)
-        grid.point_data["bulk_node_ids"] = bulk_nodes.astype(np.uint64)
-        grid.cell_data["bulk_element_ids"] = edge_elements(tets, segments).astype(np.uint64)
-        grid.cell_data["WellIDs"] = np.full(len(segments), k, dtype=np.int32)
         path = directory / f"{stems[k]}.vtu"
-        save_xml(grid, path)
+        write_unstructured(path, points[bulk_nodes], local.reshape(-1, 2), VTK_LINE,
+                           point_data={"bulk_node_ids": bulk_nodes.astype(np.uint64)},
+                           cell_data={"bulk_element_ids": edge_elements(tets, segments).astype(np.uint64),
+                                      "WellIDs": np.full(len(segments), k, dtype=np.int32)})
         written.append(path)
     return written

@@ -10,11 +10,13 @@ import pyvista as pv
 from helpers import UTM, cube_tets, tet_face_keys
 
 from foldmesh.io.vtu import (
+    BLOCK_BYTES,
     VTK_LINE,
     VTK_TETRA,
     VTK_TRIANGLE,
     unstructured_grid,
     write_mesh_vtu,
+    write_unstructured,
     write_surfaces_vtu,
     write_wells_vtu,
 )
@@ -142,3 +144,59 @@ def test_wells_vtu_numbers_the_wells_in_order_and_names_them(cube, tmp_path):
     assert {k: v.tolist() for k, v in mesh.field_data.items()} == {"Well:GT1": [0], "Well:GT2": [1]}
     grid = pv.read(path)
     assert set(grid.celltypes.tolist()) == {VTK_LINE}
+
+
+# --- write_unstructured: the writer of every VTU file ------------------------------------------------
+
+
+CASES = {"tetra": (VTK_TETRA, 4, "tetra"), "triangle": (VTK_TRIANGLE, 3, "triangle"), "line": (VTK_LINE, 2, "line")}
+
+
+def _grid(cells: int, size: int, seed: int = 0):
+    rng = np.random.default_rng(seed)
+    points = rng.normal(size=(max(cells, 8), 3)) * 1e3 + [5e5, 7e6, -1e3]  # UTM-sized coordinates
+    return points, rng.integers(0, len(points), (cells, size))
+
+
+@pytest.mark.parametrize("kind", list(CASES))
+@pytest.mark.parametrize("cells", [0, 1, 300_000])  # none, one, and arrays over several compressed blocks
+def test_vtk_and_meshio_read_back_every_array_exactly(tmp_path, kind, cells):
+    cell_type, size, meshio_type = CASES[kind]
+    points, conn = _grid(cells, size)
+    assert cells < 300_000 or conn.nbytes * 2 > 3 * BLOCK_BYTES
+    cell_data = {"MaterialIDs": np.arange(cells, dtype=np.int32) % 7,
+                 "bulk_element_ids": np.arange(cells, dtype=np.uint64) * 3,
+                 "opposite_element_ids": np.arange(cells, dtype=np.int64) - 1}
+    point_data = {"bulk_node_ids": np.arange(len(points), dtype=np.uint64)}
+    field_data = {"Surface:top & <base>": np.array([3], dtype=np.int32), 'Well:"W-1"': np.array([0], dtype=np.int32)}
+    path = tmp_path / "g.vtu"
+    write_unstructured(path, points, conn, cell_type, point_data=point_data, cell_data=cell_data,
+                       field_data=field_data)
+    grid = pv.read(path)
+    assert grid.n_points == len(points) and grid.n_cells == cells
+    np.testing.assert_array_equal(np.asarray(grid.points), points)  # float64, bit for bit
+    if cells:
+        assert set(np.asarray(grid.celltypes)) == {cell_type}
+        np.testing.assert_array_equal(grid.cells.reshape(-1, size + 1)[:, 1:], conn)
+    for name, values in cell_data.items():
+        read = np.asarray(grid.cell_data[name])
+        assert read.dtype == values.dtype
+        np.testing.assert_array_equal(read, values)
+    np.testing.assert_array_equal(np.asarray(grid.point_data["bulk_node_ids"]), point_data["bulk_node_ids"])
+    assert {k: int(np.asarray(v)[0]) for k, v in grid.field_data.items()} == {k: int(v[0]) for k, v in
+                                                                           field_data.items()}
+    if cells:
+        mesh = meshio.read(path)
+        np.testing.assert_array_equal(mesh.points, points)
+        assert [c.type for c in mesh.cells] == [meshio_type]
+        np.testing.assert_array_equal(mesh.cells[0].data, conn)
+        for name, values in cell_data.items():
+            np.testing.assert_array_equal(mesh.cell_data[name][0], values)
+
+
+def test_the_same_grid_gives_the_same_bytes(tmp_path):
+    points, conn = _grid(200_000, 4, seed=1)
+    for name in ("a.vtu", "b.vtu"):
+        write_unstructured(tmp_path / name, points, conn, VTK_TETRA,
+                           cell_data={"MaterialIDs": np.zeros(len(conn), dtype=np.int32)})
+    assert (tmp_path / "a.vtu").read_bytes() == (tmp_path / "b.vtu").read_bytes()
