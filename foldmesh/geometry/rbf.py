@@ -1,4 +1,4 @@
-"""Neighbour-limited thin-plate spline interpolation in the plane, compiled.
+"""Thin-plate spline interpolation in the plane, compiled: neighbour-limited and global.
 
 :class:`LocalThinPlate` evaluates exactly what
 ``scipy.interpolate.RBFInterpolator(y, d, kernel="thin_plate_spline",
@@ -11,17 +11,24 @@ neighbourhood in a Python loop (about 60 µs each, a quarter of a million of
 them for a horizon of 12,000 points evaluated on its working grid); here the
 systems are built, solved and evaluated in one compiled loop over the
 neighbourhoods, in parallel.
+
+:class:`GlobalThinPlate` is ``RBFInterpolator(y, d,
+kernel="thin_plate_spline", smoothing=s)`` without neighbours: the same
+system, solved by the same LAPACK call (``dgesv``); its evaluation (scipy:
+a (queries x data) matrix built on one thread, then a product) is one
+compiled parallel loop over the queries.
 """
 
 from __future__ import annotations
 
 import numba
 import numpy as np
+from scipy.linalg.lapack import dgesv
 from scipy.spatial import cKDTree
 
 from foldmesh.geometry.jit import njit
 
-__all__ = ["LocalThinPlate"]
+__all__ = ["LocalThinPlate", "GlobalThinPlate"]
 
 #: Monomials of the linear polynomial: 1, x, y (scipy's order for degree 1 in two dimensions).
 _MONOMIALS = 3
@@ -64,6 +71,78 @@ class LocalThinPlate:
             raise np.linalg.LinAlgError("Singular matrix: the nearest data points of a query lie on one line (the "
                                         "linear polynomial through them is not determined).")
         return out.reshape((len(x),) + self.value_shape)
+
+
+class GlobalThinPlate:
+    """A thin-plate spline with a linear polynomial through all of its data points.
+
+    Parameters
+    ----------
+    y : (p, 2) float
+        Data points (distinct, not all on one line).
+    d : (p,) or (p, s) float
+        Values at them.
+    smoothing : float
+        Added to the kernel matrix's diagonal (0 interpolates).
+    """
+
+    def __init__(self, y: np.ndarray, d: np.ndarray, *, smoothing: float):
+        self.y = np.ascontiguousarray(y, dtype=np.float64)
+        values = np.asarray(d, dtype=np.float64)
+        self.value_shape = values.shape[1:]
+        lo, hi = self.y.min(axis=0), self.y.max(axis=0)
+        self.shift = 0.5 * (hi + lo)
+        scale = 0.5 * (hi - lo)
+        self.scale = np.where(scale == 0.0, 1.0, scale)
+        n = len(self.y)
+        monomials = np.column_stack([np.ones(n), (self.y - self.shift) / self.scale])
+        if n < _MONOMIALS or np.linalg.matrix_rank(monomials) < _MONOMIALS:
+            raise np.linalg.LinAlgError(f"Singular matrix: the {n} data points lie on one line (the linear "
+                                        "polynomial through them is not determined).")
+        lhs = np.zeros((n + _MONOMIALS, n + _MONOMIALS), order="F")
+        _kernel_matrix(self.y, float(smoothing), self.shift, self.scale, lhs)
+        rhs = np.zeros((n + _MONOMIALS, values.reshape(n, -1).shape[1]), order="F")
+        rhs[:n] = values.reshape(n, -1)
+        _, _, coeffs, info = dgesv(lhs, rhs, overwrite_a=True, overwrite_b=True)
+        if info > 0:
+            raise np.linalg.LinAlgError("Singular matrix: the data points lie on one line, or two coincide.")
+        self.coeffs = np.ascontiguousarray(coeffs)
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        """Values at (q, 2) points: (q,) or (q, s)."""
+        x = np.ascontiguousarray(x, dtype=np.float64).reshape(-1, 2)
+        out = np.empty((len(x), self.coeffs.shape[1]))
+        if len(x):
+            _evaluate_global(self.y, self.coeffs, self.shift, self.scale, x, out)
+        return out.reshape((len(x),) + self.value_shape)
+
+
+@njit
+def _kernel_matrix(y, smoothing, shift, scale, lhs):  # pragma: no cover - compiled
+    """The spline's system (scipy's layout): kernel block with ``smoothing`` on its diagonal, then 1, x, y."""
+    n = y.shape[0]
+    for i in range(n):
+        for j in range(i):
+            dx, dy = y[i, 0] - y[j, 0], y[i, 1] - y[j, 1]
+            lhs[i, j] = lhs[j, i] = _thin_plate(dx * dx + dy * dy)
+        lhs[i, i] = smoothing
+        lhs[i, n], lhs[i, n + 1], lhs[i, n + 2] = 1.0, (y[i, 0] - shift[0]) / scale[0], (y[i, 1] - shift[1]) / scale[1]
+        lhs[n, i], lhs[n + 1, i], lhs[n + 2, i] = lhs[i, n], lhs[i, n + 1], lhs[i, n + 2]
+
+
+@njit(parallel=True)
+def _evaluate_global(y, coeffs, shift, scale, x, out):  # pragma: no cover - compiled
+    n, columns = y.shape[0], coeffs.shape[1]
+    for q in numba.prange(x.shape[0]):
+        x0, x1 = x[q, 0], x[q, 1]
+        h0, h1 = (x0 - shift[0]) / scale[0], (x1 - shift[1]) / scale[1]
+        for c in range(columns):
+            out[q, c] = coeffs[n, c] + coeffs[n + 1, c] * h0 + coeffs[n + 2, c] * h1
+        for j in range(n):
+            dx, dy = x0 - y[j, 0], x1 - y[j, 1]
+            phi = _thin_plate(dx * dx + dy * dy)
+            for c in range(columns):
+                out[q, c] += phi * coeffs[j, c]
 
 
 def _group(index: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -18,7 +18,7 @@ from foldmesh.geometry.intersect import chain_segments, intersect_meshes, self_i
 from foldmesh.geometry.jit import KERNELS, kernels_cached
 from foldmesh.geometry.locate import locate_points
 from foldmesh.geometry.quality import tet_measures
-from foldmesh.geometry.rbf import LocalThinPlate
+from foldmesh.geometry.rbf import GlobalThinPlate, LocalThinPlate
 from foldmesh.geometry.repair import best_replacement, replacement_score, signed_volumes, tet_scores
 from foldmesh.geometry.segments import segment_crossings, self_crossings
 
@@ -51,6 +51,7 @@ def compile_kernels() -> int:
     tet_measures(vertices, faces[:2, [0, 1, 2, 2]] + [0, 0, 0, 1])
     locate_points(np.eye(4, 3), np.array([[3, 0, 1, 2]]), np.array([[0.2, 0.2, 0.2]]))
     LocalThinPlate(flat[0][:, :2], tilted[0][:, 2], smoothing=0.0, neighbors=8)(flat[0][:3, :2] + 0.1)
+    GlobalThinPlate(flat[0][:, :2], tilted[0][:, 2], smoothing=0.0)(flat[0][:3, :2] + 0.1)
     corner, tet, side = np.eye(4, 3), np.array([[3, 0, 1, 2]], dtype=np.int64), np.zeros(1, dtype=np.int64)
     tet_scores(corner, tet, min_dihedral=10.0, max_radius_edge=2.0)
     signed_volumes(corner, tet)

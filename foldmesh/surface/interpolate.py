@@ -6,13 +6,12 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
-from scipy.interpolate import RBFInterpolator
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from foldmesh.errors import SurfaceError
-from foldmesh.geometry.rbf import LocalThinPlate
+from foldmesh.geometry.rbf import GlobalThinPlate, LocalThinPlate
 from foldmesh.surface.smoothing import choose_smoothing
 
 __all__ = ["HeightField", "fit_field", "fit_height", "merge_duplicates"]
@@ -223,11 +222,11 @@ def fit_field(
     if method == "idw":
         local, glob = _idw(q, vn, tree), None
     elif len(q) <= GLOBAL_LIMIT:
-        local, glob = None, RBFInterpolator(q, vn, kernel="thin_plate_spline", smoothing=smoothing)
+        local, glob = None, GlobalThinPlate(q, vn, smoothing=smoothing)
     else:
         local = LocalThinPlate(q, vn, smoothing=smoothing, neighbors=LOCAL_NEIGHBORS)
         qt, vt = _thin(q, vn, GLOBAL_LIMIT // 2)
-        glob = RBFInterpolator(qt, vt, kernel="thin_plate_spline", smoothing=max(smoothing, 1e-6))
+        glob = GlobalThinPlate(qt, vt, smoothing=max(smoothing, 1e-6))
     return HeightField(method, center, scale, spacing, local, glob, tree, offset, float(smoothing))
 
 

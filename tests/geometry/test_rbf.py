@@ -1,4 +1,5 @@
-"""The compiled neighbour-limited thin-plate spline against scipy's RBFInterpolator, and its exact properties."""
+"""The compiled thin-plate splines (neighbour-limited and global) against scipy's RBFInterpolator, and their exact
+properties."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ from hypothesis import strategies as st
 from scipy.interpolate import RBFInterpolator
 
 from foldmesh.geometry import rbf
-from foldmesh.geometry.rbf import LocalThinPlate
+from foldmesh.geometry.rbf import GlobalThinPlate, LocalThinPlate
 
 
 def _cloud(seed: int, n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -79,3 +80,36 @@ def test_empty_queries_and_more_neighbours_than_points():
     x = np.array([[0.5, 0.5]])
     theirs = RBFInterpolator(y, d, kernel="thin_plate_spline", neighbors=20)(x)
     assert np.allclose(spline(x), theirs, atol=1e-9)
+
+
+# --- GlobalThinPlate ------------------------------------------------------------------------------
+
+
+@settings(max_examples=20, deadline=None)
+@given(seed=st.integers(0, 10_000), n=st.integers(3, 600), columns=st.sampled_from([0, 1, 3]),
+       smoothing=st.sampled_from([0.0, 1e-6, 1e-3, 0.1]))
+def test_global_spline_is_scipys(seed, n, columns, smoothing):
+    """The same system solved by the same LAPACK call: the same coefficients, bit for bit; values to round-off."""
+    y, d = _cloud(seed, n)
+    values = d if columns == 0 else np.column_stack([d * (k + 1) + k for k in range(columns)])
+    x = np.random.default_rng(seed + 1).random((250, 2)) * 3.0 - 1.0  # inside and far beyond the data
+    ours = GlobalThinPlate(y, values, smoothing=smoothing)
+    theirs = RBFInterpolator(y, values, kernel="thin_plate_spline", smoothing=smoothing)
+    np.testing.assert_array_equal(ours.coeffs, theirs._coeffs)
+    got, want = ours(x), theirs(x)
+    assert got.shape == want.shape == (250,) + values.shape[1:]
+    assert np.max(np.abs(got - want)) <= 1e-10 * max(np.max(np.abs(want)), 1.0)
+
+
+def test_global_spline_interpolates_reproduces_planes_and_refuses_collinear_data():
+    y, d = _cloud(5, 300)
+    spline = GlobalThinPlate(y, d, smoothing=0.0)
+    assert np.max(np.abs(spline(y) - d)) < 1e-9
+    plane = 3.0 - 2.0 * y[:, 0] + 0.5 * y[:, 1]
+    far = np.array([[-5.0, 7.0], [10.0, -3.0]])
+    np.testing.assert_allclose(GlobalThinPlate(y, plane, smoothing=1e-3)(far), 3.0 - 2.0 * far[:, 0] + 0.5 * far[:, 1],
+                               atol=1e-9)
+    assert GlobalThinPlate(y, d, smoothing=0.0)(np.zeros((0, 2))).shape == (0,)
+    line = np.column_stack([np.linspace(0, 1, 10), np.linspace(0, 2, 10)])
+    with pytest.raises(np.linalg.LinAlgError):
+        GlobalThinPlate(line, line[:, 0], smoothing=0.0)
