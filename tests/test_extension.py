@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from foldmesh.datasets import Horizon, layered_model
@@ -82,6 +82,9 @@ def test_duplicates_are_merged_and_reported():
     st.floats(-0.75, -0.6), st.floats(-0.4, -0.25), st.floats(0.0, 0.1), st.floats(0.0, 0.08),
     st.booleans(), st.integers(0, 2**16),
 )
+# Found by hypothesis: the triple point of B, the fault and the ymin wall lay 7e-7 outside the wall (found in B's
+# parameter plane); the mesh reached outside the box (volume 3 + 1.9e-8).  Nodes of wall lines move onto the wall.
+@example(-0.75, -0.34803133950956266, 0.0, 0.06209354442403777, True, 65535)
 def test_random_layered_models_give_valid_closed_meshes(base1, base2, amp1, amp2, faulted, seed):
     box = Box((0.0, 0.0, -1.0), (2.0, 1.5, 0.0))  # a unit-size model: tolerances are relative
     horizons = (Horizon("A", base1, amp1, 0.02, 1.0, 1.0, 1.5), Horizon("B", base2, amp2, 0.02, 1.0, 1.0, 1.5))
@@ -91,6 +94,7 @@ def test_random_layered_models_give_valid_closed_meshes(base1, base2, amp1, amp2
     vols = tet_volumes(result.points, result.tets)
     assert vols.min() > 0
     assert vols.sum() == pytest.approx(box.volume, rel=1e-9)
+    assert np.all((result.points >= box.lower) & (result.points <= box.upper))  # nothing outside a wall
     # Closed: every PLC edge is shared by at least two triangles.
     _, counts, _ = edge_incidence(result.plc.triangles)
     assert counts.min() >= 2

@@ -18,7 +18,7 @@ from foldmesh.errors import IntersectionError
 from foldmesh.model import Box
 from foldmesh.plc.arrangement import arrange_lines
 from foldmesh.plc.network import (Line, insert_triple_points, intersection_lines, loop_lines, resample_lines,
-                                  onto_walls, snap_to_walls)
+                                  moved, onto_walls, snap_to_walls, wall_moves)
 from foldmesh.plc.wells import WellChains, snap_crossings, well_chains
 from foldmesh.surface import MappedSheet, MeshSheet, kept_side
 from foldmesh.surface.sheet import working_corners
@@ -103,9 +103,20 @@ def build_network(sheets, sides: dict, box: Box, *, wells=(), well_lengths=(), o
     spacing = [min(sheets[a].length, sheets[b].length) for a, b in (line.pair for line in every)]
     chains, every = snap_crossings(chains, every, spacing, snap=WELL_LINE_SNAP, tol=tol.snap_distance)
     every = _loops_on_mapped_sheets(every, sheets)
-    every = snap_to_walls(every, box.lower, box.upper, tol=tol.merge_distance)
-    triple = onto_walls(triple, box.lower, box.upper, tol=tol.merge_distance)
+    moves = wall_moves(every, _walls(sheets), tol=tol.merge_distance, reach=tol.snap_distance)
+    every = snap_to_walls(every, box.lower, box.upper, tol=tol.merge_distance, moves=moves)
+    triple = onto_walls(moved(triple, moves), box.lower, box.upper, tol=tol.merge_distance)
     return Network(every, len(lines), triple, tips, chains, meshes)
+
+
+def _walls(sheets) -> dict[int, tuple[int, float]]:
+    """Sheet index -> (axis, coordinate) of each wall (the box faces: planar sheets normal to an axis)."""
+    walls = {}
+    for k, sheet in enumerate(sheets):
+        if sheet.role == "boundary":
+            axis = int(np.argmax(np.abs(sheet.frame.axes[2])))
+            walls[k] = (axis, float(sheet.frame.origin[axis]))
+    return walls
 
 
 def _keep_input_crossings(lines: list[Line], sheets) -> list[Line]:

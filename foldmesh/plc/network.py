@@ -238,16 +238,47 @@ def resample_lines(lines: list[Line], lengths) -> list[Line]:
     return out
 
 
-def snap_to_walls(lines: list[Line], lower, upper, *, tol: float) -> list[Line]:
+def snap_to_walls(lines: list[Line], lower, upper, *, tol: float, moves: dict | None = None) -> list[Line]:
     """Give every node within ``tol`` of a wall's plane that wall's coordinate exactly.
 
     The intersection kernel puts the nodes of a line on a wall within
     round-off (~1e-13 m) of its plane, on either side; snapped, every wall of
     the PLC (and of the mesh) is exactly planar, a simulator finds its nodes by
     ``x == xmin``, and a triple point shared by several lines stays one point.
+    ``moves`` (from :func:`wall_moves`) first moves the nodes of wall lines that lie farther off their wall.
     """
-    return [Line(line.pair, onto_walls(line.points, lower, upper, tol=tol), line.closed, line.fixed)
+    return [Line(line.pair, onto_walls(moved(line.points, moves), lower, upper, tol=tol), line.closed, line.fixed)
             for line in lines]
+
+
+def wall_moves(lines: list[Line], walls: dict, *, tol: float, reach: float) -> dict:
+    """Where the nodes of lines on walls that lie off their wall's plane (by ``tol`` to ``reach``) move to.
+
+    Every node of a line on a wall lies on the wall by definition; a triple point of a curved surface, a fault
+    and a wall is found in the surface's parameter plane, a little off the wall's plane.  ``walls``: sheet index
+    -> (axis, coordinate).  Returns point (bytes of its (3,) float64 row) -> the point on its wall(s); applied to
+    every line by :func:`moved`, so that a node shared by several lines stays one point.
+    """
+    moves: dict = {}
+    for line in lines:
+        for k in line.pair:
+            if k not in walls:
+                continue
+            axis, value = walls[k]
+            off = np.abs(line.points[:, axis] - value)
+            for row in np.asarray(line.points, dtype=float)[(off > tol) & (off <= reach)]:
+                target = moves.setdefault(row.tobytes(), row.copy())  # a node on two walls: both coordinates
+                target[axis] = value
+    return moves
+
+
+def moved(points: np.ndarray, moves: dict | None) -> np.ndarray:
+    """A copy of ``points`` (n, 3) with every point that ``moves`` names (exactly) replaced by its target."""
+    points = np.array(points, dtype=float)
+    if moves and len(points):
+        for key, target in moves.items():
+            points[np.all(points == np.frombuffer(key, dtype=float), axis=1)] = target
+    return points
 
 
 def onto_walls(points: np.ndarray, lower, upper, *, tol: float) -> np.ndarray:
