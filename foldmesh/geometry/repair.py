@@ -8,7 +8,8 @@ import numpy as np
 
 from foldmesh.geometry.jit import njit
 
-__all__ = ["tet_scores", "score_tets", "signed_volumes", "replacement_score", "best_replacement", "TILE"]
+__all__ = ["tet_scores", "score_tets", "signed_volumes", "replacement_score", "best_replacement", "star_cavity",
+           "TILE"]
 
 #: Relative difference (to the old tetrahedra's volume) above which a flip's new tetrahedra do not tile the same
 #: region (they overlap or leave a gap); a valid flip differs by round-off (~1e-15).
@@ -31,52 +32,59 @@ def _cross(ax, ay, az, bx, by, bz):  # pragma: no cover - compiled
     return ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
 
 
+@numba.njit(cache=True, error_model="numpy")
+def _tet_score(points, t0, t1, t2, t3, min_dihedral, max_radius_edge, normals):  # pragma: no cover - compiled
+    # The score of the tetrahedron (t0, t1, t2, t3) (see :func:`tet_scores`), ``normals`` a (4, 3) scratch array;
+    # only compiled into the kernels below.
+    t = (t0, t1, t2, t3)
+    faces = ((1, 2, 3), (0, 3, 2), (0, 1, 3), (0, 2, 1))
+    other = ((2, 3), (1, 3), (1, 2), (0, 3), (0, 2), (0, 1))
+    x0, y0, z0 = points[t0, 0], points[t0, 1], points[t0, 2]
+    ax, ay, az = points[t1, 0] - x0, points[t1, 1] - y0, points[t1, 2] - z0
+    bx, by, bz = points[t2, 0] - x0, points[t2, 1] - y0, points[t2, 2] - z0
+    cx, cy, cz = points[t3, 0] - x0, points[t3, 1] - y0, points[t3, 2] - z0
+    bcx, bcy, bcz = _cross(bx, by, bz, cx, cy, cz)
+    det = ax * bcx + ay * bcy + az * bcz
+    if not det > 0:
+        return -np.inf
+    cax, cay, caz = _cross(cx, cy, cz, ax, ay, az)
+    abx, aby, abz = _cross(ax, ay, az, bx, by, bz)
+    la, lb, lc = ax * ax + ay * ay + az * az, bx * bx + by * by + bz * bz, cx * cx + cy * cy + cz * cz
+    ox = (la * bcx + lb * cax + lc * abx) / (2.0 * det)
+    oy = (la * bcy + lb * cay + lc * aby) / (2.0 * det)
+    oz = (la * bcz + lb * caz + lc * abz) / (2.0 * det)
+    shortest = np.inf
+    for i in range(4):
+        for j in range(i + 1, 4):
+            dx = points[t[i], 0] - points[t[j], 0]
+            dy = points[t[i], 1] - points[t[j], 1]
+            dz = points[t[i], 2] - points[t[j], 2]
+            shortest = min(shortest, dx * dx + dy * dy + dz * dz)
+    ratio = np.sqrt((ox * ox + oy * oy + oz * oz) / shortest)
+    for f in range(4):
+        i0, i1, i2 = t[faces[f][0]], t[faces[f][1]], t[faces[f][2]]
+        nx, ny, nz = _cross(points[i1, 0] - points[i0, 0], points[i1, 1] - points[i0, 1],
+                            points[i1, 2] - points[i0, 2], points[i2, 0] - points[i0, 0],
+                            points[i2, 1] - points[i0, 1], points[i2, 2] - points[i0, 2])
+        norm = max(np.sqrt(nx * nx + ny * ny + nz * nz), 1e-300)
+        normals[f, 0], normals[f, 1], normals[f, 2] = nx / norm, ny / norm, nz / norm
+    largest_cos = -1.0
+    for e in range(6):
+        f, g = other[e]
+        largest_cos = max(largest_cos, -(normals[f, 0] * normals[g, 0] + normals[f, 1] * normals[g, 1]
+                                         + normals[f, 2] * normals[g, 2]))
+    smallest = np.degrees(np.arccos(min(1.0, max(-1.0, largest_cos))))
+    return min(smallest / min_dihedral, max_radius_edge / ratio)
+
+
 @njit(error_model="numpy")
 def score_tets(points, tets, ids, min_dihedral, max_radius_edge):  # pragma: no cover - compiled
     """Scores of ``tets[ids]`` (see :func:`tet_scores`)."""
-    faces = ((1, 2, 3), (0, 3, 2), (0, 1, 3), (0, 2, 1))
-    other = ((2, 3), (1, 3), (1, 2), (0, 3), (0, 2), (0, 1))
     out = np.empty(len(ids))
     normals = np.empty((4, 3))
     for k in range(len(ids)):
         t = tets[ids[k]]
-        x0, y0, z0 = points[t[0], 0], points[t[0], 1], points[t[0], 2]
-        ax, ay, az = points[t[1], 0] - x0, points[t[1], 1] - y0, points[t[1], 2] - z0
-        bx, by, bz = points[t[2], 0] - x0, points[t[2], 1] - y0, points[t[2], 2] - z0
-        cx, cy, cz = points[t[3], 0] - x0, points[t[3], 1] - y0, points[t[3], 2] - z0
-        bcx, bcy, bcz = _cross(bx, by, bz, cx, cy, cz)
-        det = ax * bcx + ay * bcy + az * bcz
-        if not det > 0:
-            out[k] = -np.inf
-            continue
-        cax, cay, caz = _cross(cx, cy, cz, ax, ay, az)
-        abx, aby, abz = _cross(ax, ay, az, bx, by, bz)
-        la, lb, lc = ax * ax + ay * ay + az * az, bx * bx + by * by + bz * bz, cx * cx + cy * cy + cz * cz
-        ox = (la * bcx + lb * cax + lc * abx) / (2.0 * det)
-        oy = (la * bcy + lb * cay + lc * aby) / (2.0 * det)
-        oz = (la * bcz + lb * caz + lc * abz) / (2.0 * det)
-        shortest = np.inf
-        for i in range(4):
-            for j in range(i + 1, 4):
-                dx = points[t[i], 0] - points[t[j], 0]
-                dy = points[t[i], 1] - points[t[j], 1]
-                dz = points[t[i], 2] - points[t[j], 2]
-                shortest = min(shortest, dx * dx + dy * dy + dz * dz)
-        ratio = np.sqrt((ox * ox + oy * oy + oz * oz) / shortest)
-        for f in range(4):
-            i0, i1, i2 = t[faces[f][0]], t[faces[f][1]], t[faces[f][2]]
-            nx, ny, nz = _cross(points[i1, 0] - points[i0, 0], points[i1, 1] - points[i0, 1],
-                                points[i1, 2] - points[i0, 2], points[i2, 0] - points[i0, 0],
-                                points[i2, 1] - points[i0, 1], points[i2, 2] - points[i0, 2])
-            norm = max(np.sqrt(nx * nx + ny * ny + nz * nz), 1e-300)
-            normals[f, 0], normals[f, 1], normals[f, 2] = nx / norm, ny / norm, nz / norm
-        largest_cos = -1.0
-        for e in range(6):
-            f, g = other[e]
-            largest_cos = max(largest_cos, -(normals[f, 0] * normals[g, 0] + normals[f, 1] * normals[g, 1]
-                                             + normals[f, 2] * normals[g, 2]))
-        smallest = np.degrees(np.arccos(min(1.0, max(-1.0, largest_cos))))
-        out[k] = min(smallest / min_dihedral, max_radius_edge / ratio)
+        out[k] = _tet_score(points, t[0], t[1], t[2], t[3], min_dihedral, max_radius_edge, normals)
     return out
 
 
@@ -128,3 +136,72 @@ def best_replacement(points, old, candidates, groups, min_dihedral, max_radius_e
             best, best_score = k, score
     return best, best_score
 
+
+
+
+@njit(error_model="numpy")
+def star_cavity(points, tets, adj, free, v, target, most, min_dihedral, max_radius_edge,
+                inside):  # pragma: no cover - compiled
+    """Grow the cavity that vertex ``v`` (at ``points[v]``) replaces when it is joined to the cavity's boundary faces.
+
+    ``tets`` (L, 4) are the tetrahedra the cavity may take (row 0 is where it starts), ``adj`` (L, 4) the row of the
+    one across face k (face k opposite corner k, outward) or -1 where the cavity may not grow (a marked triangle,
+    another compartment, the hull, the end of ``tets``).  While the worst new tetrahedron (``v`` joined to a
+    boundary face) scores below ``target`` and its face can be crossed, the tetrahedron behind that face joins, at
+    most ``most`` in all.  ``inside`` (L,) receives the cavity.  Returns the worst score of the new tetrahedra:
+    ``-inf`` if one of them is not positive (``v`` does not see the whole boundary) or a corner that is not ``free``
+    would vanish (no boundary face holds it).
+    """
+    faces = ((1, 2, 3), (0, 3, 2), (0, 1, 3), (0, 2, 1))
+    count = len(tets)
+    inside[:] = False
+    inside[0] = True
+    members = np.empty(count, np.int64)
+    members[0] = 0
+    size = 1
+    cache = np.full((count, 4), np.nan)
+    normals = np.empty((4, 3))
+    while True:
+        worst, grow, grow_score = np.inf, -1, np.inf
+        for m in range(size):
+            u = members[m]
+            for k in range(4):
+                o = adj[u, k]
+                if o >= 0 and inside[o]:
+                    continue
+                score = cache[u, k]
+                if np.isnan(score):
+                    f = faces[k]
+                    score = _tet_score(points, v, tets[u, f[0]], tets[u, f[1]], tets[u, f[2]], min_dihedral,
+                                       max_radius_edge, normals)
+                    cache[u, k] = score
+                worst = min(worst, score)
+                if o >= 0 and score < target and score < grow_score:
+                    grow, grow_score = 4 * u + k, score
+        if grow < 0 or size >= most:
+            break
+        o = adj[grow // 4, grow % 4]
+        inside[o] = True
+        members[size] = o
+        size += 1
+    if not worst > -np.inf:
+        return worst
+    for m in range(size):  # every corner of the cavity is on a boundary face, or free (it vanishes)
+        for i in range(4):
+            x = tets[members[m], i]
+            if free[x]:
+                continue
+            held = False
+            for n in range(size):
+                u = members[n]
+                for k in range(4):
+                    o = adj[u, k]
+                    if (o < 0 or not inside[o]) and tets[u, k] != x and (tets[u, 0] == x or tets[u, 1] == x
+                                                                        or tets[u, 2] == x or tets[u, 3] == x):
+                        held = True
+                        break
+                if held:
+                    break
+            if not held:
+                return -np.inf
+    return worst

@@ -19,7 +19,7 @@ from foldmesh.geometry.jit import KERNELS, kernels_cached
 from foldmesh.geometry.locate import locate_points
 from foldmesh.geometry.quality import tet_measures
 from foldmesh.geometry.rbf import GlobalThinPlate, LocalThinPlate
-from foldmesh.geometry.repair import best_replacement, replacement_score, signed_volumes, tet_scores
+from foldmesh.geometry.repair import best_replacement, replacement_score, signed_volumes, star_cavity, tet_scores
 from foldmesh.geometry.segments import segment_crossings, self_crossings
 
 __all__ = ["compile_kernels"]
@@ -57,6 +57,9 @@ def compile_kernels() -> int:
     signed_volumes(corner, tet)
     replacement_score(corner, tet, tet.copy(), side, 10.0, 2.0)
     best_replacement(corner, tet, tet[None].copy(), side, 10.0, 2.0)
+    star = np.vstack([corner, [[0.25, 0.25, 0.25]]])
+    star_cavity(star, tet, np.full((1, 4), -1, dtype=np.int64), np.zeros(5, dtype=bool), 4, 1.0, 8, 10.0, 2.0,
+                np.zeros(1, dtype=bool))
     return len(KERNELS)
 
 

@@ -20,7 +20,12 @@ or well edge changes:
 * insertion: a new free vertex in a cavity (the tetrahedron, it and a face
   neighbour, or the tetrahedra around one of its edges: an edge split), joined
   to the cavity's boundary faces and placed where the worst new tetrahedron is
-  best (compass search).
+  best (compass search);
+* star insertion: a new free vertex joined to the boundary of a cavity grown
+  for it (from the tetrahedron, across the boundary face whose new
+  tetrahedron is worst, never across a marked triangle), placed the same way:
+  the tetrahedra between two marked surfaces meeting at a small angle need a
+  vertex far into the wedge, whose cavity no fixed one holds.
 Flips and insertion reach the tetrahedra whose four corners are all fixed.
 
 A move is kept only when every tetrahedron it makes is positive, they tile
@@ -37,7 +42,7 @@ import functools
 import numpy as np
 
 from foldmesh.geometry.repair import (TILE, best_replacement, replacement_score, score_tets, signed_volumes,
-                                      tet_scores)
+                                      star_cavity, tet_scores)
 
 __all__ = ["tet_scores", "improve_tets"]
 
@@ -56,6 +61,15 @@ _FACES = np.array([[1, 2, 3], [0, 3, 2], [0, 1, 3], [0, 2, 1]])
 _EDGES = np.array([[0, 1], [0, 2], [0, 3], [1, 2], [1, 3], [2, 3]])
 #: Most successful compass moves per step size (each raises the worst score around the vertex).
 _COMPASS_ROUNDS = 20
+#: Star insertion: the most tetrahedra its cavity takes, and the most it looks at around the poor tetrahedron.
+_STAR_CAVITY = 64
+_STAR_LOCAL = 160
+#: Star insertion's compass steps, fractions of the poor tetrahedron's mean edge, coarse to fine.
+_STAR_STEPS = (0.25, 0.12, 0.06, 0.03, 0.015, 0.0075, 0.004)
+#: Where the star insertion's search starts: depths below a face of the poor tetrahedron, and distances from an
+#: edge it shares two marked faces along their bisector, as fractions of its mean edge and of that edge.
+_STAR_DEPTHS = (0.5, 1.0, 1.5)
+_STAR_REACH = (0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 1.0)
 
 
 class _Mesh:
@@ -173,7 +187,7 @@ def improve_tets(points: np.ndarray, tets: np.ndarray, refs: np.ndarray, free: n
                     changed = True
                     break
             else:
-                changed = _insert(mesh, t) or changed
+                changed = _insert(mesh, t) or _star(mesh, t) or changed
         if not changed:
             break
     keep = np.flatnonzero(mesh.alive[:mesh.count])
@@ -437,3 +451,119 @@ def _ring_candidates(m: int) -> np.ndarray:
     return np.array([[[*tri, end] for tri in triangles for end in (m, m + 1)] for triangles in within(0, m - 1)],
                     dtype=np.int64)
 
+
+
+def _star(mesh: _Mesh, t: int) -> bool:
+    """A new free vertex joined to the boundary of a cavity grown around ``t`` for it (star insertion), placed where
+    the worst new tet is best, if that beats ``t``.
+
+    The cavity (:func:`foldmesh.geometry.repair.star_cavity`) takes, from ``t``, the tet behind the boundary face
+    whose new tet is worst, while that one misses the bounds: it never crosses a marked triangle, another
+    compartment or a tet with a well segment, and only free vertices inside it vanish.  This reaches the tets whose
+    two faces are marked triangles of surfaces meeting at a small angle (a fault and a horizon at 60 degrees): the
+    new vertex far enough into the wedge to make a good tet on both faces sees a cavity of 10-30 tets, which no
+    fixed cavity of :func:`_insert` holds.
+    """
+    local = _local(mesh, t, _STAR_LOCAL)
+    if local is None:
+        return False
+    ids, adj = local
+    v = mesh.spare()
+    points, tets = mesh.points, np.ascontiguousarray(mesh.tets[ids])
+    inside = np.zeros(len(ids), dtype=bool)
+
+    def score(position) -> float:
+        points[v] = position
+        return star_cavity(points, tets, adj, mesh.free, v, 1.0, _STAR_CAVITY, *mesh.bounds, inside)
+
+    corners = points[mesh.tets[t]]
+    edge = np.mean([np.linalg.norm(corners[i] - corners[j]) for i, j in _EDGES])
+    normals, marked = [], []
+    for k in range(4):
+        a, b, c = corners[_FACES[k]]
+        normal = np.cross(b - a, c - a)
+        normals.append(normal / max(np.linalg.norm(normal), 1e-300))
+        marked.append(tuple(sorted(mesh.tets[t][_FACES[k]].tolist())) in mesh.keep_faces)
+    starts = [corners.mean(axis=0)]
+    for k in range(4):
+        centre = corners[_FACES[k]].mean(axis=0)
+        starts += [centre - depth * edge * normals[k] for depth in _STAR_DEPTHS]
+    for i, j in _EDGES:  # the faces opposite the other two corners share edge (i, j)
+        k, m = [x for x in range(4) if x != i and x != j]
+        if marked[k] and marked[m]:
+            bisector = -(normals[k] + normals[m])
+            length = np.linalg.norm(bisector)
+            if length > 0:
+                middle, span = 0.5 * (corners[i] + corners[j]), np.linalg.norm(corners[i] - corners[j])
+                starts += [middle + reach * span * bisector / length for reach in _STAR_REACH]
+    values = [score(start) for start in starts]
+    best = int(np.argmax(values))
+    here, best_score = starts[best].copy(), values[best]
+    for fraction in _STAR_STEPS:
+        moved, rounds = True, 0
+        while moved and rounds < _COMPASS_ROUNDS:
+            moved, rounds = False, rounds + 1
+            for direction in _DIRECTIONS:
+                trial = here + fraction * edge * direction
+                value = score(trial)
+                if value > best_score:
+                    here, best_score, moved = trial, value, True
+    old = mesh.scores(np.array([t]))[0]
+    if not best_score > old * (1 + _GAIN) + _GAIN:
+        return False
+    score(here)
+    cavity = ids[inside]
+    rows = np.flatnonzero(inside)
+    open_faces = (adj[rows] < 0) | ~inside[np.maximum(adj[rows], 0)]
+    boundary = tets[rows][:, _FACES][open_faces]
+    if mesh.scores(cavity).min() >= best_score:
+        return False
+    points[v] = here
+    new = np.column_stack([np.full(len(boundary), v), boundary])
+    total = signed_volumes(points, mesh.tets[cavity]).sum()
+    if abs(signed_volumes(points, new).sum() - total) > TILE * total:
+        return False
+    mesh.add_point(here)
+    mesh.replace(cavity, new, int(mesh.refs[t]))
+    return True
+
+
+def _local(mesh: _Mesh, t: int, limit: int):
+    """The tets reachable from ``t`` across faces that are not marked triangles, in its compartment and without a
+    well segment, breadth first up to ``limit`` of them (``t`` first), and the row of each one's neighbour across
+    each face (-1 where not crossed); None if ``t`` has a well segment."""
+    if _has_kept_edge(mesh, t):
+        return None
+    ref = mesh.refs[t]
+    ids, index, rows = [t], {t: 0}, []
+    q = 0
+    while q < len(ids):
+        u = ids[q]
+        corners = mesh.tets[u].tolist()
+        row = [-1, -1, -1, -1]
+        for k in range(4):
+            face = tuple(sorted(corners[:k] + corners[k + 1:]))
+            if face in mesh.keep_faces:
+                continue
+            other = np.intersect1d(np.intersect1d(mesh.star(face[0]), mesh.star(face[1])), mesh.star(face[2]))
+            other = other[other != u]
+            if len(other) != 1 or mesh.refs[other[0]] != ref:
+                continue
+            o = int(other[0])
+            if o not in index:
+                if len(ids) >= limit or _has_kept_edge(mesh, o):
+                    continue
+                index[o] = len(ids)
+                ids.append(o)
+            row[k] = index[o]
+        rows.append(row)
+        q += 1
+    return np.array(ids, dtype=np.int64), np.array(rows, dtype=np.int64)
+
+
+def _has_kept_edge(mesh: _Mesh, t: int) -> bool:
+    """Whether an edge of tet ``t`` is a well segment."""
+    if not mesh.keep_edges:
+        return False
+    corners = mesh.tets[t]
+    return any((min(a, b), max(a, b)) in mesh.keep_edges for a, b in corners[_EDGES].tolist())

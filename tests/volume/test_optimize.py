@@ -251,3 +251,75 @@ def test_a_tet_with_all_corners_fixed_is_repaired_by_edge_removal_or_insertion(m
         assert (len(out_points), len(out_tets)) == ((6, 4) if moves == "all" else (7, 8))
         if moves != "all":
             assert np.all(np.abs(out_points[6]) < [2.5, 1, 1])
+
+
+def _wedge(angle=60.0, spacing=50.0, rows=(14.7, 45.0), length=300.0):
+    """A prism around the x axis between two marked half-planes at ``angle`` (markers 1 and 2: a fault meeting a
+    horizon), closed by an outer face (3) and end caps (4).  Each plane's first row of vertices is ``rows[0]`` from
+    the axis, halfway between the axis vertices (``spacing`` apart): triangles of base 50 and height 14.7 on both
+    planes, as where fault_offset's fault meets a horizon at refine 50.  Returns a PLC, every vertex on a surface."""
+    turn = np.radians(angle)
+    directions = {1: np.array([0.0, 1.0, 0.0]), 2: np.array([0.0, np.cos(turn), np.sin(turn)])}
+    axis_x = np.arange(-length / 2, length / 2 + 1e-9, spacing)
+    mid_x = np.concatenate([[axis_x[0]], axis_x[:-1] + spacing / 2, [axis_x[-1]]])
+    points, triangles, markers = [[x, 0.0, 0.0] for x in axis_x], [], []
+
+    def row(xs, r, direction):
+        ids = list(range(len(points), len(points) + len(xs)))
+        points.extend([[x, 0.0, 0.0] + r * direction for x in xs])
+        return ids
+
+    def strip(lower, upper, marker):  # triangles between two rows, in order of x
+        i = j = 0
+        while i < len(lower) - 1 or j < len(upper) - 1:
+            if j == len(upper) - 1 or (i < len(lower) - 1 and points[lower[i + 1]][0] <= points[upper[j + 1]][0]):
+                triangles.append([lower[i], lower[i + 1], upper[j]])
+                i += 1
+            else:
+                triangles.append([lower[i], upper[j + 1], upper[j]])
+                j += 1
+            markers.append(marker)
+
+    axis, outer = list(range(len(axis_x))), {}
+    for marker, direction in directions.items():
+        first, second = row(mid_x, rows[0], direction), row(axis_x, rows[1], direction)
+        strip(axis, first, marker)
+        strip(first, second, marker)
+        outer[marker] = first, second
+    strip(outer[1][1], outer[2][1], 3)
+    for end in (0, -1):
+        o, p1, a, b, p2 = axis[end], outer[1][0][end], outer[1][1][end], outer[2][1][end], outer[2][0][end]
+        triangles += [[o, p1, p2], [p1, a, p2], [p2, a, b]]
+        markers += [4, 4, 4]
+    return PLC(np.array(points), np.array(triangles), np.array(markers), np.zeros((0, 2), np.int64))
+
+
+@pytest.mark.parametrize("star", [False, True])
+def test_star_insertion_repairs_the_tets_between_two_marked_planes_at_60_degrees(star, monkeypatch):
+    """Every corner on a surface and two faces marked (one on each plane): smoothing, collapse, flips and the fixed
+    cavities of a one-vertex insertion leave the wedge's tets at radius-edge 2.02; one new vertex joined to a cavity
+    grown for it (star insertion) meets the bounds, with every marked triangle kept."""
+    from foldmesh.volume import improve
+
+    plc = _wedge()
+    tetra = tetrahedralize(plc)
+    assert len(tetra.points) == len(plc.vertices)  # TetGen added no vertex: nothing is free
+    if not star:
+        monkeypatch.setattr(improve, "_star", lambda mesh, t: False)
+    free = np.zeros(len(tetra.points), dtype=bool)
+    points, tets, _ = improve_tets(tetra.points, tetra.tets, np.zeros(len(tetra.tets), int), free,
+                                   min_dihedral=10.0, max_radius_edge=2.0, keep_faces=tetra.faces)
+    np.testing.assert_array_equal(points[:len(plc.vertices)], plc.vertices)
+    volumes = tet_volumes(points, tets)
+    assert volumes.min() > 0 and volumes.sum() == pytest.approx(tet_volumes(tetra.points, tetra.tets).sum(), rel=1e-12)
+    keys = {tuple(k) for k in tet_face_keys(tets).tolist()}
+    assert all(tuple(sorted(f)) in keys for f in plc.triangles.tolist())
+    # The tets at the end caps (a third marked plane, 90 degrees to both) are left out: the cavity cannot cross it.
+    caps = np.unique(plc.triangles[plc.markers == 4])
+    away = ~np.isin(tets, caps).any(axis=1)
+    ratio = radius_edge_ratio(points, tets)[away]
+    if star:
+        assert ratio.max() <= 2.0 and dihedral_angles(points, tets)[away].min() >= 10.0
+        assert len(points) > len(plc.vertices)
+    else:
+        assert ratio.max() > 2.0
