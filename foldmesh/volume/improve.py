@@ -61,9 +61,8 @@ _FACES = np.array([[1, 2, 3], [0, 3, 2], [0, 1, 3], [0, 2, 1]])
 _EDGES = np.array([[0, 1], [0, 2], [0, 3], [1, 2], [1, 3], [2, 3]])
 #: Most successful compass moves per step size (each raises the worst score around the vertex).
 _COMPASS_ROUNDS = 20
-#: Star insertion: the most tetrahedra its cavity takes, and the most it looks at around the poor tetrahedron.
+#: Star insertion: the most tetrahedra its cavity takes.
 _STAR_CAVITY = 64
-_STAR_LOCAL = 160
 #: Star insertion's compass steps, fractions of the poor tetrahedron's mean edge, coarse to fine.
 _STAR_STEPS = (0.25, 0.12, 0.06, 0.03, 0.015, 0.0075, 0.004)
 #: Where the star insertion's search starts: depths below a face of the poor tetrahedron, and distances from an
@@ -94,6 +93,9 @@ class _Mesh:
         self.keep_faces = {tuple(f) for f in np.sort(keep_faces, axis=1).tolist()}
         self.keep_edges = {tuple(e) for e in np.sort(keep_edges, axis=1).tolist()}
         self.bounds = (float(min_dihedral), float(max_radius_edge))
+        # A clock ticked by every change, and the tick at which each vertex last moved or had its tets replaced.
+        self.clock = 0
+        self.stamp = np.zeros(len(self.points), dtype=np.int64)
 
     def spare(self) -> int:
         """The id the next new vertex gets (a row of ``points`` not used by any tet yet)."""
@@ -101,6 +103,7 @@ class _Mesh:
             grow = max(len(self.points) // 8, 64)
             self.points = np.vstack([self.points, np.zeros((grow, 3))])
             self.free = np.concatenate([self.free, np.ones(grow, dtype=bool)])
+            self.stamp = np.concatenate([self.stamp, np.zeros(grow, dtype=np.int64)])
         return self.used
 
     def add_point(self, point: np.ndarray) -> int:
@@ -139,11 +142,28 @@ class _Mesh:
         self.alive[old] = False
         for v in np.unique(new).tolist():
             self.rewritten[v] = np.unique(np.concatenate([self.star(v), ids[np.any(new == v, axis=1)]]))
+        self.touch(np.concatenate([self.tets[old].ravel(), np.asarray(new, dtype=np.int64).ravel()]))
+
+    def touch(self, vertices) -> None:
+        """Record that ``vertices`` moved or had their tetrahedra replaced."""
+        self.clock += 1
+        self.stamp[vertices] = self.clock
+
+    def quiet_since(self, t: int, tick: int) -> bool:
+        """Whether no vertex of the tetrahedra around the corners of ``t`` changed after ``tick``."""
+        around = np.concatenate([self.star(v) for v in self.tets[t].tolist()])
+        return int(self.stamp[self.tets[around]].max(initial=0)) <= tick
+
+    def sealed(self, t: int) -> bool:
+        """Whether every face of ``t`` is a marked triangle: no move can change it (its corners are all fixed and
+        no flip or cavity may remove a marked face)."""
+        corners = self.tets[t].tolist()
+        return all(tuple(sorted(corners[:k] + corners[k + 1:])) in self.keep_faces for k in range(4))
 
 
 def improve_tets(points: np.ndarray, tets: np.ndarray, refs: np.ndarray, free: np.ndarray, *, min_dihedral: float,
                  max_radius_edge: float, keep_faces=np.zeros((0, 3), np.int64), keep_edges=np.zeros((0, 2), np.int64),
-                 passes: int = 4) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                 passes: int = 4, stats: dict | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Smooth, collapse and flip around the tetrahedra that miss a bound.
 
     Parameters
@@ -162,7 +182,14 @@ def improve_tets(points: np.ndarray, tets: np.ndarray, refs: np.ndarray, free: n
     keep_edges : (e, 2) int
         Edges no flip may remove (well segments).
     passes : int
-        Sweeps over the bad tetrahedra.
+        Sweeps over the bad tetrahedra.  A tetrahedron whose moves all failed is tried again in a later sweep only if
+        a vertex of the tetrahedra around its corners moved or had its tetrahedra replaced since (every move but the
+        star insertion only looks there, so a retry would fail the same way), and one whose four faces are marked
+        triangles is never tried: at most ``passes`` attempts per poor tetrahedron, and after the first sweep only
+        where something changed.
+    stats : dict, optional
+        Receives ``attempts`` (tetrahedra whose moves were tried), ``skipped`` and ``tets`` (poor ones in the last
+        sweep).
 
     Returns
     -------
@@ -172,6 +199,8 @@ def improve_tets(points: np.ndarray, tets: np.ndarray, refs: np.ndarray, free: n
     refs : (m',) int
     """
     mesh = _Mesh(points, tets, refs, free, keep_faces, keep_edges, min_dihedral, max_radius_edge)
+    failed: dict[int, int] = {}  # tet -> the clock at its last failed attempt
+    attempts = skipped = 0
     for _ in range(passes):
         score = mesh.scores(np.arange(mesh.count))
         bad = np.flatnonzero(mesh.alive[:mesh.count] & (score < 1.0))
@@ -179,19 +208,35 @@ def improve_tets(points: np.ndarray, tets: np.ndarray, refs: np.ndarray, free: n
         for t in bad[np.argsort(score[bad], kind="stable")].tolist():
             if not mesh.alive[t]:
                 continue
-            if _flip(mesh, t):
-                changed = True
+            if t in failed and mesh.quiet_since(t, failed[t]):
+                skipped += 1
                 continue
-            for v in mesh.tets[t][mesh.free[mesh.tets[t]]].tolist():
-                if _smooth(mesh, v) or _collapse(mesh, v):
-                    changed = True
-                    break
+            if mesh.sealed(t):
+                failed[t] = np.iinfo(np.int64).max
+                skipped += 1
+                continue
+            attempts += 1
+            if _flip(mesh, t) or _relax(mesh, t) or _insert(mesh, t) or _star(mesh, t):
+                changed = True
             else:
-                changed = _insert(mesh, t) or _star(mesh, t) or changed
+                failed[t] = mesh.clock
         if not changed:
             break
+    if stats is not None:
+        stats.update(attempts=attempts, skipped=skipped, tets=len(bad))
     keep = np.flatnonzero(mesh.alive[:mesh.count])
     return mesh.points[:mesh.used], mesh.tets[keep], mesh.refs[keep]
+
+
+def _relax(mesh: _Mesh, t: int) -> bool:
+    """Smoothing, then collapse, of each free corner of ``t`` in turn, until one helps."""
+    for v in mesh.tets[t][mesh.free[mesh.tets[t]]].tolist():
+        if _smooth(mesh, v):
+            mesh.touch([v])
+            return True
+        if _collapse(mesh, v):
+            return True
+    return False
 
 
 def _smooth(mesh: _Mesh, v: int) -> bool:
@@ -464,7 +509,7 @@ def _star(mesh: _Mesh, t: int) -> bool:
     new vertex far enough into the wedge to make a good tet on both faces sees a cavity of 10-30 tets, which no
     fixed cavity of :func:`_insert` holds.
     """
-    local = _local(mesh, t, _STAR_LOCAL)
+    local = _local(mesh, t)
     if local is None:
         return False
     ids, adj = local
@@ -528,37 +573,28 @@ def _star(mesh: _Mesh, t: int) -> bool:
     return True
 
 
-def _local(mesh: _Mesh, t: int, limit: int):
-    """The tets reachable from ``t`` across faces that are not marked triangles, in its compartment and without a
-    well segment, breadth first up to ``limit`` of them (``t`` first), and the row of each one's neighbour across
-    each face (-1 where not crossed); None if ``t`` has a well segment."""
+def _local(mesh: _Mesh, t: int):
+    """The tets a star cavity around ``t`` may take: those that share a vertex with a tet at a corner of ``t`` (two
+    vertex rings), in its compartment and without a well segment, ``t`` first; and the row of each one's neighbour
+    across each face, -1 where it is a marked triangle or the neighbour is not among them.  None if ``t`` has a well
+    segment."""
     if _has_kept_edge(mesh, t):
         return None
-    ref = mesh.refs[t]
-    ids, index, rows = [t], {t: 0}, []
-    q = 0
-    while q < len(ids):
-        u = ids[q]
-        corners = mesh.tets[u].tolist()
-        row = [-1, -1, -1, -1]
-        for k in range(4):
-            face = tuple(sorted(corners[:k] + corners[k + 1:]))
-            if face in mesh.keep_faces:
-                continue
-            other = np.intersect1d(np.intersect1d(mesh.star(face[0]), mesh.star(face[1])), mesh.star(face[2]))
-            other = other[other != u]
-            if len(other) != 1 or mesh.refs[other[0]] != ref:
-                continue
-            o = int(other[0])
-            if o not in index:
-                if len(ids) >= limit or _has_kept_edge(mesh, o):
-                    continue
-                index[o] = len(ids)
-                ids.append(o)
-            row[k] = index[o]
-        rows.append(row)
-        q += 1
-    return np.array(ids, dtype=np.int64), np.array(rows, dtype=np.int64)
+    near = np.unique(np.concatenate([mesh.star(v) for v in mesh.tets[t].tolist()]))
+    ids = np.unique(np.concatenate([mesh.star(v) for v in np.unique(mesh.tets[near]).tolist()]))
+    ids = ids[(mesh.refs[ids] == mesh.refs[t]) & (ids != t)]
+    if mesh.keep_edges:
+        ids = ids[[not _has_kept_edge(mesh, u) for u in ids.tolist()]]
+    ids = np.concatenate([[t], ids]).astype(np.int64)
+    keys = np.sort(mesh.tets[ids][:, _FACES], axis=2).reshape(-1, 3)
+    order = np.lexsort((keys[:, 2], keys[:, 1], keys[:, 0]))
+    same = np.flatnonzero(np.all(keys[order[1:]] == keys[order[:-1]], axis=1))
+    adj = np.full(len(keys), -1, dtype=np.int64)
+    first, second = order[same], order[same + 1]
+    crossed = np.array([tuple(k) not in mesh.keep_faces for k in keys[first].tolist()], dtype=bool)
+    first, second = first[crossed], second[crossed]
+    adj[first], adj[second] = second // 4, first // 4
+    return ids, adj.reshape(-1, 4)
 
 
 def _has_kept_edge(mesh: _Mesh, t: int) -> bool:

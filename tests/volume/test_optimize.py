@@ -234,6 +234,7 @@ def test_a_tet_with_all_corners_fixed_is_repaired_by_edge_removal_or_insertion(m
         monkeypatch.setattr(improve, "_MAX_RING", 3)
     if moves == "neither":
         monkeypatch.setattr(improve, "_insert", lambda mesh, t: False)
+        monkeypatch.setattr(improve, "_star", lambda mesh, t: False)
     out_points, out_tets, _ = improve_tets(points, tets, np.zeros(4, int), np.zeros(6, bool), min_dihedral=10.0,
                                            max_radius_edge=2.0, keep_faces=hull)
     np.testing.assert_array_equal(out_points[:6], points)
