@@ -203,6 +203,35 @@ def test_optimised_meshes_have_no_slivers(which, request):
     assert (ratio > 2.0).sum() <= 2
 
 
+def test_fault_offset_at_refine_50_meets_both_bounds_with_every_marked_triangle_kept(monkeypatch):
+    """Where the fault meets a horizon at 60 degrees, the surface mesher leaves triangles of base 50 m and height
+    14.7 m on both: the tets between them have two marked faces and were stuck at radius-edge 2.04-2.10 until the
+    star insertion; now every tet meets min dihedral >= 10 degrees and radius-edge <= 2, and each marked triangle
+    is the one TetGen meshed (same corners, same coordinates, same marker)."""
+    from foldmesh import volume
+    from foldmesh.geometry.quality import dihedral_angles, radius_edge_ratio
+
+    meshed = {}
+    real = volume.optimize_volume
+
+    def capture(tetra, plc, options, **kw):
+        meshed["tetra"], meshed["optimized"] = tetra, real(tetra, plc, options, **kw)
+        return meshed["optimized"]
+
+    monkeypatch.setattr(volume, "optimize_volume", capture)
+    model, _, _ = fault_offset_model(refine_length=50.0)
+    result = mesh(model)
+    tetra, optimized = meshed["tetra"], meshed["optimized"].mesh
+    assert result.summary["optimization"]["applied"] == "mmg"
+    assert dihedral_angles(result.points, result.tets).min() >= 10.0
+    assert radius_edge_ratio(result.points, result.tets).max() <= 2.0
+    np.testing.assert_array_equal(optimized.points[optimized.faces], tetra.points[tetra.faces])
+    np.testing.assert_array_equal(optimized.face_markers, tetra.face_markers)
+    assert len(result.faces) == len(tetra.faces)
+    keys = {tuple(k) for k in tet_face_keys(result.tets).tolist()}
+    assert all(tuple(sorted(f)) in keys for f in result.faces.tolist())
+
+
 def test_wells_vtu_holds_the_well_as_mesh_lines(fractures, tmp_path):
     import meshio
 

@@ -61,6 +61,9 @@ _FACES = np.array([[1, 2, 3], [0, 3, 2], [0, 1, 3], [0, 2, 1]])
 _EDGES = np.array([[0, 1], [0, 2], [0, 3], [1, 2], [1, 3], [2, 3]])
 #: Most successful compass moves per step size (each raises the worst score around the vertex).
 _COMPASS_ROUNDS = 20
+#: Attempts per poor tetrahedron (those at the start) that one call may make in all its sweeps: the moves split
+#: poor tets into several less poor ones, and without a bound the work would grow with them.
+_WORK = 2
 #: Star insertion: the most tetrahedra its cavity takes.
 _STAR_CAVITY = 64
 #: Star insertion's compass steps, fractions of the poor tetrahedron's mean edge, coarse to fine.
@@ -185,11 +188,11 @@ def improve_tets(points: np.ndarray, tets: np.ndarray, refs: np.ndarray, free: n
         Sweeps over the bad tetrahedra.  A tetrahedron whose moves all failed is tried again in a later sweep only if
         a vertex of the tetrahedra around its corners moved or had its tetrahedra replaced since (every move but the
         star insertion only looks there, so a retry would fail the same way), and one whose four faces are marked
-        triangles is never tried: at most ``passes`` attempts per poor tetrahedron, and after the first sweep only
-        where something changed.
+        triangles is never tried; in all, at most :data:`_WORK` attempts per tetrahedron that was poor at the start
+        (the worst first in each sweep).
     stats : dict, optional
-        Receives ``attempts`` (tetrahedra whose moves were tried), ``skipped`` and ``tets`` (poor ones in the last
-        sweep).
+        Receives ``attempts`` (tetrahedra whose moves were tried), ``skipped``, ``budget`` (the most attempts) and
+        ``tets`` (poor ones in the last sweep).
 
     Returns
     -------
@@ -201,13 +204,17 @@ def improve_tets(points: np.ndarray, tets: np.ndarray, refs: np.ndarray, free: n
     mesh = _Mesh(points, tets, refs, free, keep_faces, keep_edges, min_dihedral, max_radius_edge)
     failed: dict[int, int] = {}  # tet -> the clock at its last failed attempt
     attempts = skipped = 0
+    budget = None
     for _ in range(passes):
         score = mesh.scores(np.arange(mesh.count))
         bad = np.flatnonzero(mesh.alive[:mesh.count] & (score < 1.0))
+        budget = _WORK * len(bad) if budget is None else budget
         changed = False
         for t in bad[np.argsort(score[bad], kind="stable")].tolist():
             if not mesh.alive[t]:
                 continue
+            if attempts >= budget:
+                break
             if t in failed and mesh.quiet_since(t, failed[t]):
                 skipped += 1
                 continue
@@ -223,7 +230,7 @@ def improve_tets(points: np.ndarray, tets: np.ndarray, refs: np.ndarray, free: n
         if not changed:
             break
     if stats is not None:
-        stats.update(attempts=attempts, skipped=skipped, tets=len(bad))
+        stats.update(attempts=attempts, skipped=skipped, budget=budget, tets=len(bad))
     keep = np.flatnonzero(mesh.alive[:mesh.count])
     return mesh.points[:mesh.used], mesh.tets[keep], mesh.refs[keep]
 

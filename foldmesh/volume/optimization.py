@@ -52,6 +52,10 @@ _TET_FACES = np.array([[1, 2, 3], [0, 3, 2], [0, 1, 3], [0, 2, 1]])
 #: layers are 90 % of it and cost 2-3x for the same result), then three layers around the few tets that still miss
 #: (MMG needs room to swap and move: with one layer a few caps stay at the region's edge), kept if no worse.
 REGION_RINGS = (1, 3)
+#: Fraction of the tets that may still miss a bound for the second pass to run: it is for the few tets MMG left
+#: at its region's edge; when many miss (faults crossing at small angles, surface triangles as large as the
+#: tets), three layers around them are the whole mesh and the pass repeats the first one's work for the same result.
+FEW_LEFT = 0.01
 #: Vertex count below which three sorted vertex ids code one int64 (n**3 < 2**63).
 _MAX_CODED = 2_097_151
 
@@ -120,7 +124,8 @@ def _mmg(vm: VolumeMesh, plc: PLC, *, min_dihedral: float, aim: float, isolate: 
     scores = tet_scores(points, tets, min_dihedral=min_dihedral, max_radius_edge=aim)
     worst = scores.min(initial=np.inf)
     for rings in REGION_RINGS:
-        if not np.any(scores < 1.0):
+        left = int(np.sum(scores < 1.0))
+        if left == 0 or (rings != REGION_RINGS[0] and left > FEW_LEFT * len(tets)):
             break
         region = _grow(tets, scores < 1.0, rings=rings)
         mesh = _Region(points, tets, out_refs, faces, vm.face_markers)

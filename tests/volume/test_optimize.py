@@ -17,6 +17,8 @@ from foldmesh.volume.optimization import face_pairs
 from foldmesh.volume.volume_mesh import VolumeMesh
 from helpers import cube_tets, tet_face_keys
 
+_TET_FACES = np.array([[1, 2, 3], [0, 3, 2], [0, 1, 3], [0, 2, 1]])
+
 
 def _layered_box_with_well():
     """A 4 x 3 x 2 box split by a wavy internal surface at z ~ 1 (marker 7), crossed by a vertical well."""
@@ -324,3 +326,61 @@ def test_star_insertion_repairs_the_tets_between_two_marked_planes_at_60_degrees
         assert len(points) > len(plc.vertices)
     else:
         assert ratio.max() > 2.0
+
+
+def test_the_repair_tries_a_hopeless_tet_once_and_a_sealed_one_never(monkeypatch):
+    """With edge removal, insertion and star insertion off, the stretched octahedron (every corner fixed, every
+    hull triangle marked) is hopeless; a cube of eight cells whose free centre is pushed towards a corner is not
+    (smoothing moves it back), so a second sweep runs, and it skips the octahedron's tets (nothing changed around
+    them); a sliver whose four faces are marked is never tried.  Work is counted in attempts (tets a sweep tries
+    its moves on), not time."""
+    from foldmesh.volume import improve
+
+    octahedron, eight, hull = _long_octahedron()
+    cube, cells = cube_tets((2, 2, 2))
+    centre = int(np.flatnonzero(np.all(np.abs(cube - 0.5) < 1e-9, axis=1))[0])
+    cube[centre] = [0.06, 0.08, 0.1]
+    sliver = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0.3, 0.3, 0.01]], float)
+    points = np.vstack([octahedron, cube + [10, 0, 0], sliver + [0, 10, 0]])
+    tets = np.vstack([eight, cells + 6, [[0, 1, 2, 3]] + np.array(6 + len(cube))])
+    sealed = np.sort(tets[-1][_TET_FACES], axis=1)
+    free = np.zeros(len(points), dtype=bool)
+    free[6 + centre] = True
+    before = tet_scores(points, tets, min_dihedral=10.0, max_radius_edge=2.0)
+    assert before[:4].max() < 1 and before[4:-1].min() < 1 and before[-1] < 1
+    monkeypatch.setattr(improve, "_MAX_RING", 3)
+    monkeypatch.setattr(improve, "_insert", lambda mesh, t: False)
+    monkeypatch.setattr(improve, "_star", lambda mesh, t: False)
+    tried = []
+    real_flip = improve._flip
+    monkeypatch.setattr(improve, "_flip", lambda mesh, t: tried.append(t) or real_flip(mesh, t))
+    stats = {}
+    out_points, out_tets, _ = improve_tets(points, tets, np.zeros(len(tets), int), free, min_dihedral=10.0,
+                                           max_radius_edge=2.0, keep_faces=np.vstack([hull, sealed]), stats=stats)
+    after = tet_scores(out_points, out_tets, min_dihedral=10.0, max_radius_edge=2.0)
+    np.testing.assert_array_equal(out_tets[:4], eight)  # the octahedron is as it was
+    assert after[:4].max() < 1 and after[4:-1].min() >= 1.0  # and the cube repaired
+    assert tried.count(len(tets) - 1) == 0 and all(tried.count(t) == 1 for t in range(4))
+    assert stats["skipped"] >= 4 + 1 and stats["attempts"] == len(tried) <= improve._WORK * int(np.sum(before < 1))
+
+
+def test_the_work_is_bounded_where_the_moves_keep_splitting_poor_tets(monkeypatch):
+    """Two marked planes at 8 degrees, every corner on them: insertions raise the worst tet a little at a time and
+    leave several poor tets in place of one, so each sweep finds more; the attempts stop at :data:`_WORK` per poor
+    tet at the start, however many sweeps are allowed (without the bound they grow with the sweeps), and the
+    result still never lowers the worst score or loses a marked triangle."""
+    from foldmesh.volume import improve
+
+    tetra = tetrahedralize(_wedge(angle=8.0, rows=(14.7, 30.0), length=200.0))
+    args = (tetra.points, tetra.tets, np.zeros(len(tetra.tets), int), np.zeros(len(tetra.points), bool))
+    kwargs = {"min_dihedral": 10.0, "max_radius_edge": 2.0, "keep_faces": tetra.faces, "passes": 12}
+    poor = int(np.sum(tet_scores(tetra.points, tetra.tets, min_dihedral=10.0, max_radius_edge=2.0) < 1))
+    bounded, unbounded = {}, {}
+    points, tets, _ = improve_tets(*args, **kwargs, stats=bounded)
+    monkeypatch.setattr(improve, "_WORK", 1000)
+    improve_tets(*args, **kwargs, stats=unbounded)
+    assert bounded["attempts"] <= 2 * poor < unbounded["attempts"]  # _WORK is 2 in the module
+    assert tet_scores(points, tets, min_dihedral=10.0, max_radius_edge=2.0).min() >= \
+        tet_scores(tetra.points, tetra.tets, min_dihedral=10.0, max_radius_edge=2.0).min()
+    keys = {tuple(k) for k in tet_face_keys(tets).tolist()}
+    assert all(tuple(sorted(f)) in keys for f in tetra.faces.tolist())
