@@ -9,7 +9,7 @@ import numpy as np
 from foldmesh.geometry.jit import njit
 
 __all__ = ["tet_scores", "score_tets", "signed_volumes", "replacement_score", "best_replacement", "star_cavity",
-           "TILE"]
+           "star_search", "compass_search", "TILE"]
 
 #: Relative difference (to the old tetrahedra's volume) above which a flip's new tetrahedra do not tile the same
 #: region (they overlap or leave a gap); a valid flip differs by round-off (~1e-15).
@@ -205,3 +205,58 @@ def star_cavity(points, tets, adj, free, v, target, most, min_dihedral, max_radi
             if not held:
                 return -np.inf
     return worst
+
+
+@njit(error_model="numpy")
+def compass_search(points, tets, ids, v, centre, best_score, spacing, fractions, rounds, min_dihedral,
+                   max_radius_edge):  # pragma: no cover - compiled
+    """Compass search for vertex ``v`` from ``centre``: steps of ``fractions`` times ``spacing`` along +-x, y, z (at
+    most ``rounds`` successful ones per size), each kept when the worst score of ``tets[ids]`` beats the best so
+    far.  Returns (found, position, score): whether a position beat ``best_score``; leaves ``points[v]`` anywhere."""
+    directions = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0), (-1.0, 0.0, 0.0), (0.0, -1.0, 0.0),
+                  (0.0, 0.0, -1.0))
+    normals = np.empty((4, 3))
+    here = centre.copy()
+    found = False
+    for fraction in fractions:
+        step = fraction * spacing
+        moved, done = True, 0
+        while moved and done < rounds:
+            moved, done = False, done + 1
+            for d in directions:
+                for i in range(3):
+                    points[v, i] = here[i] + step * d[i]
+                worst = np.inf
+                for k in range(len(ids)):
+                    t = tets[ids[k]]
+                    worst = min(worst, _tet_score(points, t[0], t[1], t[2], t[3], min_dihedral, max_radius_edge,
+                                                  normals))
+                if worst > best_score:
+                    best_score, moved, found = worst, True, True
+                    for i in range(3):
+                        here[i] = points[v, i]
+    return found, here, best_score
+
+
+@njit(error_model="numpy")
+def star_search(points, tets, adj, free, v, target, most, min_dihedral, max_radius_edge, inside, centre,
+                best_score, spacing, fractions, rounds):  # pragma: no cover - compiled
+    """:func:`compass_search` for a star insertion: the score at each position is :func:`star_cavity`'s.  Returns
+    (position, score) of the best position (``centre`` if none beat ``best_score``)."""
+    directions = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0), (-1.0, 0.0, 0.0), (0.0, -1.0, 0.0),
+                  (0.0, 0.0, -1.0))
+    here = centre.copy()
+    trial = np.empty(3)
+    for fraction in fractions:
+        moved, done = True, 0
+        while moved and done < rounds:
+            moved, done = False, done + 1
+            for d in directions:
+                for i in range(3):
+                    trial[i] = here[i] + fraction * spacing * d[i]
+                    points[v, i] = trial[i]
+                value = star_cavity(points, tets, adj, free, v, target, most, min_dihedral, max_radius_edge, inside)
+                if value > best_score:
+                    best_score, moved = value, True
+                    here[:] = trial
+    return here, best_score

@@ -19,7 +19,8 @@ from foldmesh.geometry.jit import KERNELS, kernels_cached
 from foldmesh.geometry.locate import locate_points
 from foldmesh.geometry.quality import tet_measures
 from foldmesh.geometry.rbf import GlobalThinPlate, LocalThinPlate
-from foldmesh.geometry.repair import best_replacement, replacement_score, signed_volumes, star_cavity, tet_scores
+from foldmesh.geometry.repair import (best_replacement, compass_search, replacement_score, signed_volumes, star_cavity,
+                                      star_search, tet_scores)
 from foldmesh.geometry.segments import segment_crossings, self_crossings
 
 __all__ = ["compile_kernels"]
@@ -58,8 +59,12 @@ def compile_kernels() -> int:
     replacement_score(corner, tet, tet.copy(), side, 10.0, 2.0)
     best_replacement(corner, tet, tet[None].copy(), side, 10.0, 2.0)
     star = np.vstack([corner, [[0.25, 0.25, 0.25]]])
-    star_cavity(star, tet, np.full((1, 4), -1, dtype=np.int64), np.zeros(5, dtype=bool), 4, 1.0, 8, 10.0, 2.0,
-                np.zeros(1, dtype=bool))
+    walls, free, inside = np.full((1, 4), -1, dtype=np.int64), np.zeros(5, dtype=bool), np.zeros(1, dtype=bool)
+    star_cavity(star, tet, walls, free, 4, 1.0, 8, 10.0, 2.0, inside)
+    steps = np.array([0.1, 0.03])
+    star_search(star, tet, walls, free, 4, 1.0, 8, 10.0, 2.0, inside, star[4].copy(), -np.inf, 0.1, steps, 2)
+    compass_search(star, np.vstack([tet, [[4, 1, 2, 3]]]), np.array([1], dtype=np.int64), 4, star[4].copy(), -np.inf,
+                   0.1, steps, 2, 10.0, 2.0)
     return len(KERNELS)
 
 

@@ -41,8 +41,8 @@ import functools
 
 import numpy as np
 
-from foldmesh.geometry.repair import (TILE, best_replacement, replacement_score, score_tets, signed_volumes,
-                                      star_cavity, tet_scores)
+from foldmesh.geometry.repair import (TILE, best_replacement, compass_search, replacement_score, score_tets,
+                                      signed_volumes, star_cavity, star_search, tet_scores)
 
 __all__ = ["tet_scores", "improve_tets"]
 
@@ -54,6 +54,7 @@ _MAX_RING = 7
 _STEPS = (1.0, 0.5, 0.25)
 #: Compass search steps, as fractions of the mean distance to the neighbours, coarse to fine.
 _COMPASS = (0.1, 0.03)
+_COMPASS_STEPS = np.array(_COMPASS)
 _DIRECTIONS = np.vstack([np.eye(3), -np.eye(3)])
 #: Faces of a tetrahedron, face k opposite corner k, outward for a positive one (a new vertex inside joins them
 #: as ``(v, a, b, c)``, positive); and its six edges.
@@ -68,6 +69,7 @@ _WORK = 2
 _STAR_CAVITY = 64
 #: Star insertion's compass steps, fractions of the poor tetrahedron's mean edge, coarse to fine.
 _STAR_STEPS = (0.25, 0.12, 0.06, 0.03, 0.015, 0.0075, 0.004)
+_STAR_STEP_ARRAY = np.array(_STAR_STEPS)
 #: Where the star insertion's search starts: depths below a face of the poor tetrahedron, and distances from an
 #: edge it shares two marked faces along their bisector, as fractions of its mean edge and of that edge.
 _STAR_DEPTHS = (0.5, 1.0, 1.5)
@@ -286,17 +288,10 @@ def _smooth(mesh: _Mesh, v: int) -> bool:
 def _compass(mesh: _Mesh, v: int, ids: np.ndarray, centre: np.ndarray, best_score: float, spacing: float):
     """Compass search for vertex ``v`` from ``centre``: ``(position, score)`` of the best place found whose worst
     score over tets ``ids`` beats ``best_score`` (``(None, best_score)`` if none); leaves ``v`` anywhere."""
-    points, best = mesh.points, None
-    for fraction in _COMPASS:
-        moved, rounds = True, 0
-        while moved and rounds < _COMPASS_ROUNDS:
-            moved, rounds = False, rounds + 1
-            for direction in _DIRECTIONS:
-                points[v] = centre + fraction * spacing * direction
-                new = mesh.scores(ids).min()
-                if new > best_score:
-                    best, best_score, centre, moved = points[v].copy(), new, points[v].copy(), True
-    return best, best_score
+    found, position, score = compass_search(mesh.points, mesh.tets, np.asarray(ids, dtype=np.int64), v,
+                                            np.asarray(centre, dtype=np.float64), float(best_score), float(spacing),
+                                            _COMPASS_STEPS, _COMPASS_ROUNDS, *mesh.bounds)
+    return (position, score) if found else (None, best_score)
 
 
 def _collapse(mesh: _Mesh, v: int) -> bool:
@@ -551,15 +546,8 @@ def _star(mesh: _Mesh, t: int) -> bool:
     values = [score(start) for start in starts]
     best = int(np.argmax(values))
     here, best_score = starts[best].copy(), values[best]
-    for fraction in _STAR_STEPS:
-        moved, rounds = True, 0
-        while moved and rounds < _COMPASS_ROUNDS:
-            moved, rounds = False, rounds + 1
-            for direction in _DIRECTIONS:
-                trial = here + fraction * edge * direction
-                value = score(trial)
-                if value > best_score:
-                    here, best_score, moved = trial, value, True
+    here, best_score = star_search(points, tets, adj, mesh.free, v, 1.0, _STAR_CAVITY, *mesh.bounds, inside, here,
+                                   float(best_score), float(edge), _STAR_STEP_ARRAY, _COMPASS_ROUNDS)
     old = mesh.scores(np.array([t]))[0]
     if not best_score > old * (1 + _GAIN) + _GAIN:
         return False
