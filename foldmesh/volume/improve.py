@@ -62,9 +62,10 @@ _FACES = np.array([[1, 2, 3], [0, 3, 2], [0, 1, 3], [0, 2, 1]])
 _EDGES = np.array([[0, 1], [0, 2], [0, 3], [1, 2], [1, 3], [2, 3]])
 #: Most successful compass moves per step size (each raises the worst score around the vertex).
 _COMPASS_ROUNDS = 20
-#: Attempts per poor tetrahedron (those at the start) that one call may make in all its sweeps: the moves split
-#: poor tets into several less poor ones, and without a bound the work would grow with them.
-_WORK = 2
+#: Attempts per poor tetrahedron (those at the start) that one call may make in all its sweeps, as many as four
+#: sweeps over them: the moves split poor tets into several less poor ones, and without a bound the work grows with
+#: them (Compton x Newport at 8 km: 2,840 poor tets, 13,000 attempts).
+_WORK = 4
 #: Star insertion: the most tetrahedra its cavity takes.
 _STAR_CAVITY = 64
 #: Star insertion's compass steps, fractions of the poor tetrahedron's mean edge, coarse to fine.

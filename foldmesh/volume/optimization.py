@@ -53,9 +53,10 @@ _TET_FACES = np.array([[1, 2, 3], [0, 3, 2], [0, 1, 3], [0, 2, 1]])
 #: (MMG needs room to swap and move: with one layer a few caps stay at the region's edge), kept if no worse.
 REGION_RINGS = (1, 3)
 #: Fraction of the tets that may still miss a bound for the second pass to run: it is for the few tets MMG left
-#: at its region's edge; when many miss (faults crossing at small angles, surface triangles as large as the
-#: tets), three layers around them are the whole mesh and the pass repeats the first one's work for the same result.
-FEW_LEFT = 0.01
+#: at its region's edge (7 in 363k on fault_offset at refine 50, 1 % on a small box); when many miss (the SCEC
+#: fault networks at 8 km: 40 %, faults crossing at small angles, surface triangles as large as the tets), three
+#: layers around them are the whole mesh and the pass repeats the first one's work for the same worst tet.
+FEW_LEFT = 0.1
 #: Vertex count below which three sorted vertex ids code one int64 (n**3 < 2**63).
 _MAX_CODED = 2_097_151
 
