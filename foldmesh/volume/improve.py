@@ -62,10 +62,12 @@ _FACES = np.array([[1, 2, 3], [0, 3, 2], [0, 1, 3], [0, 2, 1]])
 _EDGES = np.array([[0, 1], [0, 2], [0, 3], [1, 2], [1, 3], [2, 3]])
 #: Most successful compass moves per step size (each raises the worst score around the vertex).
 _COMPASS_ROUNDS = 20
-#: Attempts per poor tetrahedron (those at the start) that one call may make in all its sweeps, as many as four
-#: sweeps over them: the moves split poor tets into several less poor ones, and without a bound the work grows with
-#: them (Compton x Newport at 8 km: 2,840 poor tets, 13,000 attempts).
-_WORK = 4
+#: Attempts per poor tetrahedron (those at the start) that one call may make in all its sweeps, and the fewest it
+#: may always make: the moves split poor tets into several less poor ones, and without a bound the work grows with
+#: them (Compton x Newport at 8 km: 2,840 poor tets, 13,000 attempts, 85 s; 5,680 attempts, 28 s); a small mesh
+#: (a few hundred poor tets) gets every sweep it asks for.
+_WORK = 2
+_MIN_WORK = 1000
 #: Star insertion: the most tetrahedra its cavity takes.
 _STAR_CAVITY = 64
 #: Star insertion's compass steps, fractions of the poor tetrahedron's mean edge, coarse to fine.
@@ -192,7 +194,7 @@ def improve_tets(points: np.ndarray, tets: np.ndarray, refs: np.ndarray, free: n
         a vertex of the tetrahedra around its corners moved or had its tetrahedra replaced since (every move but the
         star insertion only looks there, so a retry would fail the same way), and one whose four faces are marked
         triangles is never tried; in all, at most :data:`_WORK` attempts per tetrahedron that was poor at the start
-        (the worst first in each sweep).
+        or :data:`_MIN_WORK`, whichever is more (the worst first in each sweep).
     stats : dict, optional
         Receives ``attempts`` (tetrahedra whose moves were tried), ``skipped``, ``budget`` (the most attempts) and
         ``tets`` (poor ones in the last sweep).
@@ -211,7 +213,7 @@ def improve_tets(points: np.ndarray, tets: np.ndarray, refs: np.ndarray, free: n
     for _ in range(passes):
         score = mesh.scores(np.arange(mesh.count))
         bad = np.flatnonzero(mesh.alive[:mesh.count] & (score < 1.0))
-        budget = _WORK * len(bad) if budget is None else budget
+        budget = max(_WORK * len(bad), _MIN_WORK) if budget is None else budget
         changed = False
         for t in bad[np.argsort(score[bad], kind="stable")].tolist():
             if not mesh.alive[t]:

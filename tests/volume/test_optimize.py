@@ -367,14 +367,15 @@ def test_the_repair_tries_a_hopeless_tet_once_and_a_sealed_one_never(monkeypatch
 def test_the_work_is_bounded_where_the_moves_keep_splitting_poor_tets(monkeypatch):
     """Two marked planes at 8 degrees, every corner on them: insertions raise the worst tet a little at a time and
     leave several poor tets in place of one, so each sweep finds more; the attempts stop at :data:`_WORK` per poor
-    tet at the start, however many sweeps are allowed (without the bound they grow with the sweeps: 509 here), and
-    the result still never lowers the worst score or loses a marked triangle."""
+    tet at the start (above a floor for small cases), however many sweeps are allowed (without the bound they grow
+    with the sweeps: 509 here), and the result still never lowers the worst score or loses a marked triangle."""
     from foldmesh.volume import improve
 
     tetra = tetrahedralize(_wedge(angle=8.0, rows=(14.7, 30.0), length=200.0))
     args = (tetra.points, tetra.tets, np.zeros(len(tetra.tets), int), np.zeros(len(tetra.points), bool))
     kwargs = {"min_dihedral": 10.0, "max_radius_edge": 2.0, "keep_faces": tetra.faces, "passes": 12}
     poor = int(np.sum(tet_scores(tetra.points, tetra.tets, min_dihedral=10.0, max_radius_edge=2.0) < 1))
+    monkeypatch.setattr(improve, "_MIN_WORK", 0)  # the floor (1000 attempts) is above this small case's 509
     improve_module_work = improve._WORK
     bounded, unbounded = {}, {}
     points, tets, _ = improve_tets(*args, **kwargs, stats=bounded)
