@@ -144,13 +144,14 @@ def check_intersection(model, result, pair, length: float) -> None:
     tet_edges = np.sort(result.tets[:, [0, 1, 0, 2, 0, 3, 1, 2, 1, 3, 2, 3]].reshape(-1, 2), axis=1)
     assert {tuple(r) for r in shared.tolist()} <= {tuple(r) for r in tet_edges.tolist()}
     ends = result.points[np.unique(shared)]
+    middles = result.points[shared].mean(axis=1)
     for surface in (a, b):
-        gap = distance_to_triangles(ends, surface.vertices, surface.faces)
-        # On both faults within 1e-6 of the diagonal -- except where the tip edge of one runs along the other
-        # within the snap distance (Whittier's edge laid on COYT): there the loop and the line share nodes, welded
-        # within two snap distances (2e-3 refine lengths).
-        assert np.mean(gap <= 1e-6 * diagonal) >= 0.95
-        assert gap.max() <= 2e-3 * length
+        # Every node on both faults within 1e-6 of the diagonal (the arrangement welds a node only where it stays
+        # on every surface of its lines, and puts a node where a line crosses an input edge on that edge) ...
+        assert distance_to_triangles(ends, surface.vertices, surface.faces).max() <= 1e-6 * diagonal
+        # ... and every edge between them within the snap distance (1e-3 refine lengths), where a weld joined two
+        # nodes of a line a few metres apart across a bend of the input triangles.
+        assert distance_to_triangles(middles, surface.vertices, surface.faces).max() <= 1e-3 * length
     # They cover the faults' exact intersection inside the box: the same length, and every exact node on them.
     segments, _ = intersect_meshes(a.vertices, a.faces, b.vertices, b.faces, tol=1e-10 * diagonal)
     lines = chain_segments(segments, tol=1e-9 * diagonal)

@@ -161,12 +161,16 @@ def arrange_lines(lines: list[Line], loops: list[Line], sheets, *,
     table = _Table.of(every, walls)
     inputs = {k: _input_geometry(sheet) for k, sheet in enumerate(sheets)
               if isinstance(sheet, MeshSheet) and sheet.keeps_input}
+    # The surfaces the lines lie on exactly (a triangulated source's input triangles, a wall's plane): a weld keeps
+    # every node and chord on them.  Lines on a fitted sheet were cut from its working mesh, off it already.
+    exact = {k: (sheets[k], sheets[k].to_uv(edges.reshape(-1, 3)).reshape(-1, 2, 2))
+             for k, (_, edges) in inputs.items()} | {k: (sheets[k], None) for k in walls}
     changed_any = False
     for _ in range(ARRANGEMENT_PASSES):
         changed = False
         changed |= _along_walls(table, sheets)
         for k, sheet in enumerate(sheets):
-            changed |= _arrange_sheet(table, k, sheet, inputs.get(k))
+            changed |= _arrange_sheet(table, k, sheet, inputs.get(k), exact, tol)
         changed_any |= changed
         if not changed:
             break
@@ -222,14 +226,22 @@ def _along_walls(table: _Table, sheets) -> bool:
 
 
 def _loop_neighbour(table: _Table, sheet: int, node: int, chain: np.ndarray, wall, eps: float):
-    """A neighbour of ``node`` along a loop of ``sheet``, not on ``chain``, within ``eps`` of ``wall``; or None."""
+    """A neighbour of ``node`` along a loop of ``sheet``, not on ``chain``, within ``eps`` of ``wall``; or None.
+
+    A node that is also on an intersection line (where the line ends on the loop) is not one: moved onto the
+    wall, it would leave the line's other surface.
+    """
+    on_lines = np.zeros(len(table.nodes), dtype=bool)
+    for q in np.flatnonzero(table.kinds == LINE):
+        on_lines[table.chains[q]] = True
     for q in np.flatnonzero(table.kinds == LOOP):
         loop = table.chains[q]
         if table.pairs[q][0] != sheet:
             continue
         for at in np.flatnonzero(loop == node):
             for nxt in (loop[(at + 1) % len(loop)], loop[at - 1]):
-                if not np.isin(nxt, chain) and abs(wall.offset(table.nodes[nxt][None])[0]) <= eps:
+                if (not np.isin(nxt, chain) and not on_lines[nxt]
+                        and abs(wall.offset(table.nodes[nxt][None])[0]) <= eps):
                     return int(nxt)
     return None
 
@@ -243,15 +255,15 @@ def _input_geometry(sheet) -> tuple[np.ndarray, np.ndarray]:
     return vertices[inner], vertices[edges]
 
 
-def _arrange_sheet(table: _Table, k: int, sheet, inputs) -> bool:
+def _arrange_sheet(table: _Table, k: int, sheet, inputs, exact: dict, tol: float) -> bool:
     """One pass of the rules on sheet ``k`` (welds, T-junctions, crossings, input edges); whether anything changed."""
     members = [q for q, pair in enumerate(table.pairs) if k in pair and len(table.chains[q]) >= 2]
     if not members or (len(members) < 2 and inputs is None):
         return False
     eps = LOOP_SNAP * sheet.length
-    steps = [_weld(table, members, sheet, WELD_REACH * eps), _t_junctions(table, members, sheet, eps),
+    steps = [_weld(table, members, sheet, WELD_REACH * eps, exact, tol), _t_junctions(table, members, sheet, eps),
              _crossings(table, members, sheet),
-             inputs is not None and _input_conflicts(table, members, sheet, inputs, eps)]
+             inputs is not None and _input_conflicts(table, members, sheet, inputs, eps, exact, k)]
     return any(steps)
 
 
@@ -267,8 +279,17 @@ def _segments(table: _Table, members: list[int]) -> tuple[np.ndarray, np.ndarray
     return np.vstack(blocks), np.concatenate(owners), np.concatenate(index)
 
 
-def _weld(table: _Table, members: list[int], sheet, eps: float) -> bool:
-    """Weld the members' nodes closer than ``eps`` in the sheet's parameter plane (for every line they are on)."""
+def _weld(table: _Table, members: list[int], sheet, eps: float, exact: dict, tol: float) -> bool:
+    """Weld the members' nodes closer than ``eps`` in the sheet's parameter plane (for every line they are on).
+
+    A node is welded only where it stays on the ``exact`` surfaces of every
+    line it is on (sheet index -> sheet), with its chords to its neighbours
+    along them, within ``tol`` (:func:`_stays_on`): a weld that would take a
+    line's node off one of its surfaces -- onto another line's node near a
+    triple point that is not there, or onto the next node along the same line
+    where the chord between them would cut across a bend of the input
+    triangles -- is left out, and the nodes stay apart.
+    """
     from scipy.spatial import cKDTree
 
     ids = np.unique(np.concatenate([table.chains[q] for q in members]))
@@ -295,10 +316,72 @@ def _weld(table: _Table, members: list[int], sheet, eps: float) -> bool:
     np.minimum.at(best, label[moved], key[moved])
     target = np.arange(n)
     target[moved] = best[label[moved]] % n
+    if exact:
+        # A node that stays changes the chords of its neighbours that would move: check again until none fails.
+        while True:
+            going = moved[target[moved] != moved]
+            stay = going[~_stays_on(table, going, target, exact, tol)]
+            if len(stay) == 0:
+                break
+            target[stay] = stay
+        moved = moved[target[moved] != moved]
+        moved = np.union1d(moved, target[moved])
+        if len(moved) == 0:
+            return False
     table.fixed[target[moved]] = True
     table.chains = [_squeeze(target[chain], closed) if np.isin(chain, moved).any() else chain
                     for chain, closed in zip(table.chains, table.closed)]
     return True
+
+
+def _stays_on(table: _Table, moved: np.ndarray, target: np.ndarray, exact: dict, tol: float) -> np.ndarray:
+    """Which ``moved`` nodes, put at their ``target`` nodes' places, stay on the exact surfaces of their lines.
+
+    For each line through a node and each of its surfaces in ``exact``
+    (sheet index -> ``(sheet, its interior input edges in its parameter
+    plane or None)``), the node at its new place may lie no farther than
+    ``tol`` from the surface (or than it does now), and its chords to its
+    neighbours along the line (those at their new places too) no farther
+    than the surface's snap distance (:data:`~foldmesh.tol.LOOP_SNAP` of its
+    refine length; or than the nodes do now): the nodes of a line stay on
+    both its surfaces, and its segments as close as the surfaces' triangles
+    keep to their input.  A chord between two points of a triangulated
+    surface leaves it most where it crosses an input edge (between those
+    crossings surface and chord are both straight), so that is where it is
+    measured; a wall is a plane, its chords stay on it.  Shape (len(moved),).
+    """
+    ok = np.ones(len(moved), dtype=bool)
+    where = np.full(len(table.nodes), -1)
+    where[moved] = np.arange(len(moved))
+    old, new = table.nodes, table.nodes[target]
+    for chain, closed, pair in zip(table.chains, table.closed, table.pairs):
+        surfaces = [exact[k] for k in sorted(set(pair)) if k in exact]
+        at = np.flatnonzero(where[chain] >= 0) if surfaces else ()
+        if len(at) == 0:
+            continue
+        node = chain[at]
+        ends = []
+        for step in (-1, 1):
+            nb = at + step
+            valid = np.ones(len(at), dtype=bool) if closed else (nb >= 0) & (nb < len(chain))
+            ends.append(np.column_stack([node[valid], chain[nb[valid] % len(chain)]]))
+        ends = np.vstack(ends)
+        ends = ends[ends[:, 1] != ends[:, 0]]
+        for sheet, edges in surfaces:
+            before = np.abs(sheet.offset(old[node]))
+            bad = np.abs(sheet.offset(new[node])) > np.maximum(before, tol)
+            if edges is not None and len(ends):
+                chords = sheet.to_uv(new[ends].reshape(-1, 3)).reshape(-1, 2, 2)
+                hits = segment_crossings(chords, edges, eps=0.0)
+                if len(hits):
+                    c, u = hits[:, 0].astype(np.int64), hits[:, 2]
+                    a, b = new[ends[c, 0]], new[ends[c, 1]]
+                    allowed = np.maximum(np.abs(sheet.offset(old[ends[c, 0]])),
+                                         np.abs(sheet.offset(old[ends[c, 1]])))
+                    off = np.abs(sheet.offset(a + u[:, None] * (b - a))) > np.maximum(allowed, LOOP_SNAP * sheet.length)
+                    ok[where[ends[c[off], 0]]] = False
+            ok[where[node[bad]]] = False
+    return ok
 
 
 def _clusters(pairs: np.ndarray, n: int) -> np.ndarray:
@@ -398,7 +481,8 @@ def _crossings(table: _Table, members: list[int], sheet) -> bool:
     return True
 
 
-def _input_conflicts(table: _Table, members: list[int], sheet, inputs, eps: float) -> bool:
+def _input_conflicts(table: _Table, members: list[int], sheet, inputs, eps: float, exact: dict,
+                     k: int) -> bool:
     """Line nodes where a triangulated sheet's input edges cross its lines, or its input vertices touch them.
 
     The conform stage keeps the input edges as constraints, split at the
@@ -433,8 +517,21 @@ def _input_conflicts(table: _Table, members: list[int], sheet, inputs, eps: floa
             j, e, s, t = hits[:, 0].astype(np.int64), hits[:, 1].astype(np.int64), hits[:, 2], hits[:, 3]
             # Near a line node the conform stage splits the edge there; near an input vertex the vertex rule acts.
             away = (np.minimum(s, 1 - s) * length[j] > reach) & (np.minimum(t, 1 - t) * edge_length[e] > eps)
-            rows.append((j[away], s[away]))
-            points.append(xyz[j[away], 0] + s[away, None] * (xyz[j[away], 1] - xyz[j[away], 0]))
+            j, e, s, t = j[away], e[away], s[away], t[away]
+            rows.append((j, s))
+            point = xyz[j, 0] + s[:, None] * (xyz[j, 1] - xyz[j, 0])
+            # On the input edge where it pierces the line's other surface: on both (the chord, which a weld may
+            # have bent off the input by up to the snap distance, may not be).
+            others = np.array([_other(table.pairs[q], k) for q in owner[j]], dtype=np.int64)
+            for other in np.unique(others):
+                if other not in exact:
+                    continue
+                at = np.flatnonzero(others == other)
+                width = np.minimum(4.0 * reach / np.maximum(edge_length[e[at]], 1e-300), 1.0)
+                pierce = _pierce(edges[e[at]], t[at], width, exact[other][0])
+                found = np.isfinite(pierce[:, 0])
+                point[at[found]] = pierce[found]
+            points.append(point)
     if not rows or sum(len(j) for j, _ in rows) == 0:
         return False
     j = np.concatenate([r[0] for r in rows])
@@ -442,6 +539,39 @@ def _input_conflicts(table: _Table, members: list[int], sheet, inputs, eps: floa
     nodes = table.add(np.vstack(points))
     _insert(table, list(zip(owner[j], index[j], t, nodes)))
     return True
+
+
+def _other(pair, k: int) -> int:
+    """The surface of a line's ``pair`` that is not sheet ``k``."""
+    return pair[1] if pair[0] == k else pair[0]
+
+
+#: Bisection steps that find where an input edge pierces a surface: the bracket (a few snap distances) shrinks to
+#: round-off of the coordinates (2^-60 of it).
+PIERCE_STEPS = 60
+
+
+def _pierce(edges: np.ndarray, t: np.ndarray, width: np.ndarray, surface) -> np.ndarray:
+    """Where each of the (m, 2, 3) ``edges`` crosses ``surface`` near its parameter ``t`` (within ``width``).
+
+    Bisection on the surface's signed offset along the edge, in the bracket
+    ``t - width ... t + width`` (clipped to the edge); rows without a sign
+    change there are NaN.  Shape (m, 3).
+    """
+    a, d = edges[:, 0], edges[:, 1] - edges[:, 0]
+    lo, hi = np.clip(t - width, 0.0, 1.0), np.clip(t + width, 0.0, 1.0)
+    f_lo = surface.offset(a + lo[:, None] * d)
+    f_hi = surface.offset(a + hi[:, None] * d)
+    ok = np.sign(f_lo) != np.sign(f_hi)
+    for _ in range(PIERCE_STEPS):
+        mid = 0.5 * (lo + hi)
+        f_mid = surface.offset(a + mid[:, None] * d)
+        left = np.sign(f_mid) == np.sign(f_lo)
+        lo, f_lo = np.where(left, mid, lo), np.where(left, f_mid, f_lo)
+        hi = np.where(left, hi, mid)
+    out = a + (0.5 * (lo + hi))[:, None] * d
+    out[~ok] = np.nan
+    return out
 
 
 def _cut_outside(lines: list[Line], k: int, loops: list[Line], sheet, eps: float) -> tuple[list[Line], int]:
