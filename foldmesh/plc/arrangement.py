@@ -261,7 +261,7 @@ def _arrange_sheet(table: _Table, k: int, sheet, inputs, exact: dict, tol: float
     if not members or (len(members) < 2 and inputs is None):
         return False
     eps = LOOP_SNAP * sheet.length
-    steps = [_weld(table, members, sheet, WELD_REACH * eps, exact, tol), _t_junctions(table, members, sheet, eps),
+    steps = [_weld(table, members, sheet, WELD_REACH * eps, exact, tol), _t_junctions(table, members, sheet, eps, exact, tol),
              _crossings(table, members, sheet),
              inputs is not None and _input_conflicts(table, members, sheet, inputs, eps, exact, k)]
     return any(steps)
@@ -421,8 +421,12 @@ def _insert(table: _Table, rows: list) -> None:
         table.chains[q] = _squeeze(ids[np.argsort(position, kind="stable")], table.closed[q])
 
 
-def _t_junctions(table: _Table, members: list[int], sheet, eps: float) -> bool:
-    """Nodes within ``eps`` of a member segment they do not end become nodes of it (loop nodes move onto lines)."""
+def _t_junctions(table: _Table, members: list[int], sheet, eps: float, exact: dict, tol: float) -> bool:
+    """Nodes within ``eps`` of a member segment they do not end become nodes of it (loop nodes move onto lines).
+
+    Not where the node, which keeps its place, lies farther than ``tol`` off an ``exact`` surface of the segment's
+    line (a line of two other surfaces passing near its end): the line would leave that surface there.
+    """
     segs, owner, index = _segments(table, members)
     ids = np.unique(segs)
     uv = sheet.to_uv(table.nodes[ids])
@@ -440,11 +444,18 @@ def _t_junctions(table: _Table, members: list[int], sheet, eps: float) -> bool:
         if table.kinds[q] == LOOP:
             away &= ~((owner[j] == q) & np.isin(p, table.chains[q]))
     j, p, t = j[away], p[away], t[away]
+    rank = table.rank()
+    onto = (rank[p] == LOOP) & (table.kinds[owner[j]] != LOOP)
+    # A node that keeps its place joins no line of an exact surface it does not lie on.
+    off = np.zeros(len(j), dtype=bool)
+    for q in np.unique(owner[j]) if exact else ():
+        at = np.flatnonzero((owner[j] == q) & ~onto)
+        for k in sorted(set(table.pairs[q]) & set(exact)):
+            off[at[np.abs(exact[k][0].offset(table.nodes[p[at]])) > tol]] = True
+    j, p, t, onto = j[~off], p[~off], t[~off], onto[~off]
     if len(j) == 0:
         return False
     # A node only on loops that lies on an intersection line moves onto it (first such segment).
-    rank = table.rank()
-    onto = (rank[p] == LOOP) & (table.kinds[owner[j]] != LOOP)
     first = np.unique(p[onto], return_index=True)[1]
     for x in np.flatnonzero(onto)[first]:
         a, b = table.nodes[segs[j[x]]]

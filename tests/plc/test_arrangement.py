@@ -102,6 +102,27 @@ def test_a_weld_moves_the_node_for_every_line_it_is_on():
     assert np.linalg.norm(np.subtract(node, (500.0, 300.0, 0.0))) <= 0.05 + 1e-12
 
 
+def wall(name: str, marker: int, origin, axes) -> Sheet:
+    return Sheet(name, marker, "boundary", PlaneFrame(np.array(origin, float), np.array(axes, float)), None, LENGTH)
+
+
+def test_a_weld_never_takes_a_node_off_a_wall_it_lies_on():
+    # F (z = 0) meets the walls x = 500 and y = 300; their lines end 0.05 apart near the corner (below the weld
+    # reach, 0.2) without the walls meeting there.  Welded, one end would leave its wall's plane: both stay.
+    sheets = [square_sheet(), wall("W1", 2, (500, 0, 0), [[0, 1, 0], [0, 0, 1], [1, 0, 0]]),
+              wall("W2", 3, (0, 300, 0), [[1, 0, 0], [0, 0, 1], [0, -1, 0]])]
+    a = Line((0, 1), np.array([[500.0, 100, 0], [500, 200, 0], [500, 300.05, 0]]), False)
+    b = Line((0, 2), np.array([[500.05, 300, 0], [700, 300, 0], [900, 300, 0]]), False)
+    lines, _, _ = arrange_lines([a, b], [], sheets, tol=1e-6)
+    np.testing.assert_array_equal(lines[0].points[:, 0], 500.0)
+    np.testing.assert_array_equal(lines[1].points[:, 1], 300.0)
+    assert not nodes_of(lines[0]) & nodes_of(lines[1])
+    # The same ends on a free surface's lines (not exact: cut from a fit's working mesh) are welded, as before.
+    free = [square_sheet(), other_sheet(), third_sheet()]
+    welded, _, _ = arrange_lines([Line((0, 1), a.points, False), Line((0, 2), b.points, False)], [], free, tol=1e-6)
+    assert len(nodes_of(welded[0]) & nodes_of(welded[1])) == 1
+
+
 def test_a_node_on_another_segment_becomes_a_node_of_it():
     sheets = [square_sheet(), other_sheet(), third_sheet()]
     # b ends 0.05 off a's chord between a's nodes (a T-junction): a gets b's end as a node.
