@@ -101,14 +101,7 @@ def fault_faces(result, name: str) -> np.ndarray:
     return result.faces[np.isin(result.facet_markers, markers_of(result, name))]
 
 
-#: Meshes whose fault triangles stray from the input farther than 1e-3 refine lengths (areas and two sides hold):
-#: where an input edge gives way to a line node welded within two snap distances on a curved piece, a refined
-#: triangle cuts across the input's bend.
-KNOWN_OFF_INPUT = {(("Compton", "Newport"), 1000.0): "a Newport-Inglewood triangle 2.8 m (2.8e-3 refine lengths) "
-                   "off the input at 1 km, where an input edge gave way to a welded line node"}
-
-
-def check_faults(result, names, length: float, *, on_input: bool = True) -> None:
+def check_faults(result, names, length: float) -> None:
     """Each fault recovered from its markers with its input area (clipped to the box), two-sided, on its input."""
     for name in names:
         data = source(name)
@@ -120,13 +113,13 @@ def check_faults(result, names, length: float, *, on_input: bool = True) -> None
         # Two-sided: a tetrahedron on both sides of every fault triangle.
         sides = result.face_tets[np.isin(result.facet_markers, markers_of(result, name))]
         assert np.all(sides >= 0)
-        # Every fault triangle lies on the input fault (a refinement of its triangles; where an input edge had to
-        # give way to a shared line within the snap distance, 1e-3 refine lengths, the surface follows it a little
-        # less closely).
+        # Every fault triangle lies on the input fault (a refinement of its triangles; where an input edge goes
+        # through a line node within two snap distances instead of its crossing with the line, or a weld joined two
+        # nodes of a line across a bend of the input, the surface follows it within the snap distance, 1e-3 refine
+        # lengths).
         centroids = result.points[faces].mean(axis=1)
         sample = centroids[:: max(len(centroids) // 300, 1)]
-        if on_input:
-            assert distance_to_triangles(sample, data.vertices, data.faces).max() <= 1e-3 * length
+        assert distance_to_triangles(sample, data.vertices, data.faces).max() <= 1e-3 * length
 
 
 def check_intersection(model, result, pair, length: float) -> None:
@@ -163,10 +156,7 @@ def check_intersection(model, result, pair, length: float) -> None:
 @pytest.mark.parametrize(("pair", "length"), PAIR_LENGTHS)
 def test_pair_meshes_with_its_areas_and_two_sides(pair, length):
     model, result = meshed(pair, length)
-    known = KNOWN_OFF_INPUT.get((pair, length))
-    check_faults(result, pair, length, on_input=known is None)
-    if known:
-        pytest.xfail(known)  # after the areas and the two sides were checked
+    check_faults(result, pair, length)
 
 
 @pytest.mark.parametrize(("pair", "length"), PAIR_LENGTHS)

@@ -247,6 +247,7 @@ def with_input_edges(sheet, uv: np.ndarray, xyz: np.ndarray, segments: np.ndarra
     edges = split_segments(edges, points_on_segments(uv[edges], uv, eps=eps if reach is None else reach))
     edges = np.unique(np.sort(edges, axis=1), axis=0)
     edges = edges[edges[:, 0] != edges[:, 1]]
+    edges = _through_near_nodes(uv, edges, segments, eps if reach is None else reach)
     edges = edges[~_conflicting(uv, edges, segments, eps)]
     segments = np.unique(np.sort(np.vstack([segments, edges]), axis=1), axis=0)
     return uv, xyz, segments[segments[:, 0] != segments[:, 1]]
@@ -296,6 +297,39 @@ def _inside(uv: np.ndarray, segments: np.ndarray, loops_uv: list[np.ndarray]) ->
     on = points_on_segments(ring, middle[outside], eps=1e-9 * float(np.ptp(uv, axis=0).max()))
     inside[outside[np.unique(on[:, 1].astype(np.int64))]] = True
     return inside
+
+
+def _through_near_nodes(uv: np.ndarray, edges: np.ndarray, segments: np.ndarray, reach: float) -> np.ndarray:
+    """Input edges that cross a line segment within ``reach`` of one of its nodes, split at that node.
+
+    The arrangement puts a node where a line crosses an input edge, except
+    within the weld reach of a line node (a node there would be welded back);
+    where that node does not lie on the edge itself (a line leaving the
+    boundary loop next to an input corner, crossing an edge from it a few
+    snap distances in), the edge goes through the node instead of being
+    dropped: it moves by at most ``reach``, where dropped, the refined
+    triangles would cut across the input's bend along it.
+    """
+    if len(segments) == 0 or len(edges) == 0:
+        return edges
+    hits = segment_crossings(uv[edges], uv[segments], eps=0.0)
+    if len(hits) == 0:
+        return edges
+    i, j, s, t = hits[:, 0].astype(np.int64), hits[:, 1].astype(np.int64), hits[:, 2], hits[:, 3]
+    shared = (edges[i][:, :, None] == segments[j][:, None, :]).any(axis=(1, 2))
+    length = np.linalg.norm(uv[segments[j, 1]] - uv[segments[j, 0]], axis=1)
+    node = np.where(t <= 0.5, segments[j, 0], segments[j, 1])
+    near = ~shared & (s > 0.0) & (s < 1.0) & (np.minimum(t, 1.0 - t) * length <= reach)
+    if not near.any():
+        return edges
+    rows = np.unique(np.column_stack([i[near], node[near]]), axis=0)
+    # Along each edge in order: the parameter of the node's foot on it.
+    a, d = uv[edges[rows[:, 0], 0]], uv[edges[rows[:, 0], 1]] - uv[edges[rows[:, 0], 0]]
+    foot = np.einsum("ij,ij->i", uv[rows[:, 1]] - a, d) / np.maximum(np.einsum("ij,ij->i", d, d), 1e-300)
+    order = np.lexsort((foot, rows[:, 0]))
+    split = split_segments(edges, np.column_stack([rows[order], foot[order]]).astype(float))
+    split = np.unique(np.sort(split, axis=1), axis=0)
+    return split[split[:, 0] != split[:, 1]]
 
 
 def _conflicting(uv: np.ndarray, edges: np.ndarray, segments: np.ndarray, eps: float) -> np.ndarray:
