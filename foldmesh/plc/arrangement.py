@@ -20,15 +20,19 @@ refine length:
    the node moves for every surface it lies on; it takes the place of the
    node on a wall line, else on an intersection line, else on a loop) --
    except that an intersection line shorter than that keeps two nodes (its
-   surfaces do cross there);
+   surfaces do cross there), and that a node stays where the weld would take
+   it off a surface its lines lie on exactly (a triangulated source's input,
+   a wall) by more than the network's snap distance, or a chord of its lines
+   off one by more than ``eps``;
 2. a node within ``eps`` of a segment it does not end (a T-junction; its
    foot may lie anywhere along the segment) is inserted into that segment (a loop node moves onto the line's chord: a
    free edge gives way, an intersection line keeps its place) -- but a loop is not pinched where it passes near
-   itself (a narrow finger of the surface);
+   itself (a narrow finger of the surface), and a line of an exact surface takes no node off it;
 3. two segments that cross get a new node at the crossing in both (on the
    line for a line and a loop, the mean of both chords' points for two
    lines: a triple point the resampling stepped over);
-4. on a triangulated source, a line crossing an input edge, or passing
+4. on a triangulated source, a line crossing an input edge (at the point
+   where the edge pierces the line's other surface: on both), or passing
    within ``eps`` of an input vertex, gets a node there (the conform stage
    keeps the input edges, split at the line nodes on them) -- unless that is
    within the weld reach of a line node, which the conform stage uses
@@ -261,8 +265,8 @@ def _arrange_sheet(table: _Table, k: int, sheet, inputs, exact: dict, tol: float
     if not members or (len(members) < 2 and inputs is None):
         return False
     eps = LOOP_SNAP * sheet.length
-    steps = [_weld(table, members, sheet, WELD_REACH * eps, exact, tol), _t_junctions(table, members, sheet, eps, exact, tol),
-             _crossings(table, members, sheet),
+    steps = [_weld(table, members, sheet, WELD_REACH * eps, exact, tol),
+             _t_junctions(table, members, sheet, eps, exact, tol), _crossings(table, members, sheet),
              inputs is not None and _input_conflicts(table, members, sheet, inputs, eps, exact, k)]
     return any(steps)
 
@@ -282,13 +286,13 @@ def _segments(table: _Table, members: list[int]) -> tuple[np.ndarray, np.ndarray
 def _weld(table: _Table, members: list[int], sheet, eps: float, exact: dict, tol: float) -> bool:
     """Weld the members' nodes closer than ``eps`` in the sheet's parameter plane (for every line they are on).
 
-    A node is welded only where it stays on the ``exact`` surfaces of every
-    line it is on (sheet index -> sheet), with its chords to its neighbours
-    along them, within ``tol`` (:func:`_stays_on`): a weld that would take a
-    line's node off one of its surfaces -- onto another line's node near a
-    triple point that is not there, or onto the next node along the same line
-    where the chord between them would cut across a bend of the input
-    triangles -- is left out, and the nodes stay apart.
+    A node is welded only where it stays within ``tol`` of the ``exact``
+    surfaces of every line it is on, and its chords to its neighbours along
+    them within the snap distance (:func:`_stays_on`): a weld that would take
+    a line's node off one of its surfaces -- onto another line's node near a
+    triple point that is not there -- or join two nodes of a line whose chord
+    would cut across a bend of the input triangles is left out, and the nodes
+    stay apart.
     """
     from scipy.spatial import cKDTree
 

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from foldmesh.datatypes import PlaneFrame
@@ -175,3 +175,46 @@ def test_random_lines_become_one_planar_arrangement_and_a_fixed_point(nodes):
     # The result is a fixed point: arranged again, nothing changes.
     again, loops_again, _ = arrange_lines(out, loops, sheets, tol=1e-6)
     assert all(x is y for x, y in zip(again + loops_again, out + loops))
+
+
+near_lines = st.tuples(st.tuples(*[st.floats(100.0, 900.0)] * 4),
+                       st.lists(st.tuples(st.floats(0.0, 1.0), st.floats(-0.3, 0.3), st.floats(100.0, 900.0),
+                                          st.floats(100.0, 900.0)), min_size=1, max_size=3))
+
+
+@settings(max_examples=60, deadline=None)
+@given(near_lines)
+def test_random_wall_lines_keep_every_node_on_their_walls(lines_in):
+    # Straight lines on F, each where F meets its own wall (a vertical plane through it), each after the first
+    # starting a little (within the weld reach, 0.2, or farther) off a point of the one before: welds, T-junctions
+    # and crossings among them may not take a node off its wall (a crossing of two lines is on both walls).
+    first, rest = lines_in
+    sheets, lines = [square_sheet()], []
+
+    def add(start, end):
+        d = np.array([end[0] - start[0], end[1] - start[1], 0.0])
+        if np.linalg.norm(d) < 50.0:
+            return
+        u = d / np.linalg.norm(d)
+        sheets.append(wall(f"W{len(sheets)}", len(sheets) + 1, (start[0], start[1], 0.0),
+                           [u, [0, 0, 1], np.cross(u, [0, 0, 1])]))
+        t = np.linspace(0.0, 1.0, 5)[:, None]
+        lines.append(Line((0, len(sheets) - 1), np.array([start[0], start[1], 0.0]) + t * d, False))
+
+    add(first[:2], first[2:])
+    for at, gap, x1, y1 in rest:
+        if not lines:
+            break
+        a, b = lines[-1].points[0], lines[-1].points[-1]
+        normal = np.cross(b - a, [0, 0, 1]) / np.linalg.norm(b - a)
+        add(a + at * (b - a) + gap * normal, (x1, y1))
+    assume(len(lines) >= 2)
+    out, _, _ = arrange_lines(lines, [], sheets, tol=1e-6)
+    for line in out:
+        assert np.abs(sheets[line.pair[1]].offset(line.points)).max() <= 1e-6
+    # Still one planar arrangement: two segments that cross share a node there.
+    from foldmesh.geometry.segments import polyline_segments, self_crossings
+    segs = np.vstack([polyline_segments(line.points, line.closed) for line in out])
+    for i, j, s, t in self_crossings(segs[:, :, :2], eps=0.0):
+        ends_i, ends_j = segs[int(i)].round(6).tolist(), segs[int(j)].round(6).tolist()
+        assert any(p in ends_j for p in ends_i)
