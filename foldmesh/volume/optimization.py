@@ -69,7 +69,7 @@ class Optimized:
     ----------
     mesh : VolumeMesh
     method : str
-        What was applied: ``"mmg"``, ``"tetgen"``, ``"none"``, or ``"none (fallback)"``.
+        What was applied: ``"mmg"``, ``"tetgen"``, ``"none"``, ``"none (fallback)"`` or ``"repair (MMG failed)"``.
     warnings : list of str
         Why the optimised mesh was refused, if it was.
     """
@@ -102,17 +102,29 @@ def optimize(volume_mesh: VolumeMesh, plc: PLC, *, method: str, min_dihedral: fl
     """
     if method != "mmg":
         return Optimized(volume_mesh, method)
+    refused = []
     try:
-        improved = _mmg(volume_mesh, plc, min_dihedral=min_dihedral, aim=radius_edge_bound, isolate=isolate)
+        improved = _mmg(volume_mesh, plc, min_dihedral=min_dihedral, aim=radius_edge_bound, isolate=isolate,
+                        refused=refused)
     except MeshingError as exc:
         warning = f"MMG optimisation refused, TetGen's mesh kept: {exc}"
         log.warning(warning)
         return Optimized(volume_mesh, "none (fallback)", [warning])
+    if refused:
+        warning = f"MMG failed on the poor tets ({refused[0]}); the local repair alone improved TetGen's mesh"
+        log.warning(warning)
+        return Optimized(improved, "repair (MMG failed)", [warning])
     return Optimized(improved, "mmg")
 
 
-def _mmg(vm: VolumeMesh, plc: PLC, *, min_dihedral: float, aim: float, isolate: bool) -> VolumeMesh:
-    """MMG on the region around the poor tets, then the local repair, checked; raises MeshingError if refused."""
+def _mmg(vm: VolumeMesh, plc: PLC, *, min_dihedral: float, aim: float, isolate: bool,
+         refused: list | None = None) -> VolumeMesh:
+    """MMG on the region around the poor tets, then the local repair, checked; raises MeshingError if refused.
+
+    Where MMG itself fails on the first region ("Remeshing failed"), the local repair still works on TetGen's
+    mesh (it removes the flat tetrahedra TetGen can leave between coplanar marked triangles, which MMG usually
+    would); the reason is appended to ``refused``.  A failure on the second pass keeps the first.
+    """
     n = len(plc.vertices)
     faces = vm.faces
     segments = np.asarray(plc.segments, dtype=np.int64).reshape(-1, 2)
@@ -130,7 +142,16 @@ def _mmg(vm: VolumeMesh, plc: PLC, *, min_dihedral: float, aim: float, isolate: 
             break
         region = _grow(tets, scores < 1.0, rings=rings)
         mesh = _Region(points, tets, out_refs, faces, vm.face_markers)
-        new_points, new_tets, new_refs = _mmg_region(mesh, region, fixed, segments, isolate=isolate)
+        try:
+            new_points, new_tets, new_refs = _mmg_region(mesh, region, fixed, segments, isolate=isolate)
+        except MeshingError as exc:
+            if refused is None:
+                raise
+            if rings != REGION_RINGS[0]:
+                log.info("MMG failed on the second region (%s): the first pass is kept", exc)
+                break
+            refused.append(str(exc))
+            new_points, new_tets, new_refs = points, tets, out_refs
         free = np.ones(len(new_points), dtype=bool)
         free[:len(fixed)] = ~fixed
         new_points, new_tets, new_refs = improve_tets(new_points, new_tets, new_refs, free, min_dihedral=min_dihedral,

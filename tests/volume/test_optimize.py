@@ -386,3 +386,41 @@ def test_the_work_is_bounded_where_the_moves_keep_splitting_poor_tets(monkeypatc
         tet_scores(tetra.points, tetra.tets, min_dihedral=10.0, max_radius_edge=2.0).min()
     keys = {tuple(k) for k in tet_face_keys(tets).tolist()}
     assert all(tuple(sorted(f)) in keys for f in tetra.faces.tolist())
+
+
+def test_the_repair_removes_a_flat_tet_between_coplanar_marked_triangles():
+    """TetGen can leave a zero-volume tet on three coplanar marked triangles (a point inside an input triangle):
+    the repair flips it away (2-3 across its unmarked face), every marked triangle kept, the volume unchanged."""
+    points = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0.3, 0.3, 0], [0.3, 0.3, 1], [0.3, 0.3, -1]], float)
+    tets = np.array([[0, 1, 2, 3], [0, 1, 2, 4], [0, 1, 3, 5], [1, 2, 3, 5], [2, 0, 3, 5]])
+    volumes = tet_volumes(points, tets)
+    tets[volumes < 0] = tets[volumes < 0][:, [1, 0, 2, 3]]
+    assert np.sum(tet_volumes(points, tets) == 0) == 1
+    marked = np.array([[0, 1, 3], [1, 2, 3], [2, 0, 3]])
+    out_points, out_tets, _ = improve_tets(points, tets, np.zeros(len(tets), int), np.zeros(len(points), bool),
+                                           min_dihedral=10.0, max_radius_edge=2.0, keep_faces=marked,
+                                           keep_edges=np.zeros((0, 2), int))
+    volumes = tet_volumes(out_points, out_tets)
+    assert volumes.min() > 0 and volumes.sum() == pytest.approx(tet_volumes(points, tets).sum(), rel=1e-12)
+    keys = tet_face_keys(out_tets)
+    for face in np.sort(marked, axis=1):
+        assert np.sum(np.all(keys == face, axis=1)) == 2  # a tet on both sides of each marked triangle
+
+
+def test_when_mmg_fails_the_local_repair_still_improves_tetgens_mesh(meshed, monkeypatch):
+    """MMG exits with "Remeshing failed" on some regions (seen on the SCEC six-fault network at 1 km): the repair
+    still runs on TetGen's mesh, through the same checks, and the run says so."""
+    plc, tetra, _ = meshed
+    from foldmesh.volume import optimization
+
+    def failing(*args, **kwargs):
+        raise MeshingError("MMG exited with code 1 (Remeshing failed)")
+
+    monkeypatch.setattr(optimization, "_mmg_region", failing)
+    result = optimize(tetra, plc, method="mmg", min_dihedral=10.0, radius_edge_bound=2.0, isolate=False)
+    assert result.method == "repair (MMG failed)" and result.mesh is not tetra
+    assert len(result.warnings) == 1 and "Remeshing failed" in result.warnings[0]
+    before = tet_scores(tetra.points, tetra.tets, min_dihedral=10.0, max_radius_edge=2.0).min()
+    after = tet_scores(result.mesh.points, result.mesh.tets, min_dihedral=10.0, max_radius_edge=2.0).min()
+    assert tet_volumes(result.mesh.points, result.mesh.tets).min() > 0 and after > before
+    np.testing.assert_array_equal(np.sort(result.mesh.faces, axis=1), np.sort(tetra.faces, axis=1))
