@@ -27,6 +27,9 @@ __all__ = ["surface_constraints", "conform_surfaces", "conform_sheet", "kept_aga
 
 #: How many of the nearest lines an error names.
 NAMED_LINES = 3
+#: Most passes of :func:`unfold_line_slivers` over a surface's triangles (a pass flips every sliver it can; one
+#: whose neighbour is a sliver too goes in the next pass, once that neighbour is flipped).
+FLIP_PASSES = 8
 
 
 def conform_surfaces(sheets, network: Network, sides: dict, box: Box, *, min_angle: float,
@@ -154,6 +157,7 @@ def conform_sheet(sheet, index: int, lines, outline_corners: np.ndarray, *, min_
                                     name=sheet.name, stage="conform",
                                     locate=lambda p: sheet.lift(p) + np.asarray(origin, dtype=float),
                                     context=lambda p: lines_near(p, lines, index, sheet, names))
+    triangles = unfold_line_slivers(tri_uv, triangles, segments, _line_nodes(lines, index, xyz))
     if len(sheet.loops) > 1:
         centroids = tri_uv[triangles].mean(axis=1)
         in_hole = np.zeros(len(triangles), dtype=bool)
@@ -164,6 +168,106 @@ def conform_sheet(sheet, index: int, lines, outline_corners: np.ndarray, *, min_
     fixed = np.all(np.isfinite(xyz), axis=1)
     vertices[: len(xyz)][fixed] = xyz[fixed]
     return vertices, triangles
+
+
+def _line_nodes(lines, surface: int, xyz: np.ndarray) -> list[np.ndarray]:
+    """The vertex ids of each intersection line of ``surface`` (not its loops), each (k,) int.
+
+    ``xyz`` holds the constraint vertices' coordinates (line nodes exactly as the lines have them; NaN rows for
+    vertices without them).
+    """
+    own = [line for line in lines if surface in line.pair and line.pair[0] != line.pair[1] and len(line.points) >= 3]
+    known = np.flatnonzero(np.all(np.isfinite(xyz), axis=1))
+    if not own or len(known) == 0:
+        return []
+    points = np.vstack([line.points for line in own])
+    # Each line point's row in xyz: the first of its group among xyz's rows then the points.
+    _, first, inverse = np.unique(np.vstack([xyz[known], points]), axis=0, return_index=True, return_inverse=True)
+    at = first[inverse.ravel()[len(known):]]
+    ids = np.where(at < len(known), known[np.minimum(at, len(known) - 1)], -1)
+    starts = np.cumsum([0] + [len(line.points) for line in own])
+    return [np.unique(part[part >= 0]) for part in (ids[a:b] for a, b in zip(starts[:-1], starts[1:]))]
+
+
+def unfold_line_slivers(uv: np.ndarray, triangles: np.ndarray, segments: np.ndarray,
+                        lines: list[np.ndarray]) -> np.ndarray:
+    """Triangles with all three corners on one intersection line flipped away.
+
+    Where a line bends a little at its nodes (it follows the input edges of
+    the other surface), Triangle can leave slivers between the line's
+    segments and a chord across its bends, with no vertex off the line: it
+    may not split the segments, and a refinement point would encroach on
+    them.  All three corners lie on both surfaces, so the sliver is a
+    sub-metre flap along the other surface, which TetGen cannot mesh.  Each
+    is flipped with the triangle across one of its edges that is not a
+    constraint (``segments``: lines, loops, a triangulated source's input
+    edges), where that triangle has a corner off the line and the two make
+    a convex quadrilateral: both new triangles have that corner, so every
+    flip removes one sliver and makes none.  ``lines``: the vertex ids of
+    each line.  Returns the triangles, (t, 3), counter-clockwise.
+    """
+    if not lines or len(triangles) == 0:
+        return triangles
+    triangles = triangles.copy()
+    n = max(len(uv), int(triangles.max()) + 1)
+    count = np.zeros(n, dtype=np.int64)
+    label = np.full(n, -1, dtype=np.int64)
+    for q, ids in enumerate(lines):
+        count[ids] += 1
+        label[ids] = q
+    constrained = {tuple(row) for row in np.sort(segments, axis=1).tolist()}
+    on = {q: set(ids.tolist()) for q, ids in enumerate(lines)}
+
+    def common(tri) -> int:
+        """A line holding all three corners, or -1."""
+        for v in tri:
+            if count[v] == 1:
+                q = int(label[v])
+                return q if all(int(w) in on[q] for w in tri) else -1
+        shared = set.intersection(*({q for q in range(len(lines)) if int(v) in on[q]} for v in tri))
+        return min(shared) if shared else -1
+
+    for _ in range(FLIP_PASSES):
+        # Corners on lines, those on one line only all on the same one (triple points may be on several).
+        single = np.where(count[triangles] == 1, label[triangles], -1)
+        top = single.max(axis=1)
+        candidates = np.flatnonzero((count[triangles] > 0).all(axis=1)
+                                    & ((single == top[:, None]) | (single < 0)).all(axis=1))
+        flipped = False
+        for t in candidates:
+            q = common(triangles[t])
+            if q < 0:
+                continue
+            tri = triangles[t]
+            for a, b in ((tri[0], tri[1]), (tri[1], tri[2]), (tri[2], tri[0])):
+                a, b = int(a), int(b)
+                if tuple(sorted((a, b))) in constrained:
+                    continue
+                across = np.flatnonzero((triangles == a).any(axis=1) & (triangles == b).any(axis=1))
+                across = across[across != t]
+                if len(across) != 1:
+                    continue
+                u = int(across[0])
+                c = int(np.setdiff1d(triangles[u], [a, b])[0])
+                if c in on[q]:
+                    continue
+                mid = int(np.setdiff1d(tri, [a, b])[0])
+                first, second = np.array([a, mid, c]), np.array([mid, b, c])
+                if _signed_area(uv, first) * _signed_area(uv, second) <= 0:
+                    continue  # not a convex quadrilateral: the flip would fold
+                if _signed_area(uv, first) < 0:
+                    first, second = first[[0, 2, 1]], second[[0, 2, 1]]
+                triangles[t], triangles[u] = first, second
+                flipped = True
+                break
+        if not flipped:
+            break
+    return triangles
+
+
+def _signed_area(uv: np.ndarray, tri: np.ndarray) -> float:
+    p, q, r = uv[tri]
+    return 0.5 * float((q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0]))
 
 
 def surface_constraints(lines, surface: int, to_uv, outline_uv: np.ndarray, points=None):

@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
 from helpers import ring_segments, unique_edges
 
 from foldmesh.geometry.resample import subdivide_loop
@@ -92,3 +95,94 @@ def test_nodes_of_two_lines_at_identical_coordinates_share_one_vertex_exactly():
     assert len(xyz2) == len(xyz) + 2
     assert np.count_nonzero(np.all(xyz2 == triple, axis=1)) == 1
     assert np.count_nonzero(np.all(xyz2 == triple + [0.0, 0.0, 1e-9], axis=1)) == 1
+
+
+def _areas(uv, triangles):
+    p, q, r = uv[triangles[:, 0]], uv[triangles[:, 1]], uv[triangles[:, 2]]
+    return 0.5 * ((q[:, 0] - p[:, 0]) * (r[:, 1] - p[:, 1]) - (q[:, 1] - p[:, 1]) * (r[:, 0] - p[:, 0]))
+
+
+def _line_only(triangles, nodes):
+    return int(np.isin(triangles, nodes).all(axis=1).sum())
+
+
+def _edges(triangles):
+    return {tuple(e) for e in np.sort(triangles[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1).tolist()}
+
+
+# A line a -> X -> b -> e that bends by a tenth of a metre 3 m from a (it follows the other surface's input edge),
+# Triangle's slivers between it and the chords a-b and a-e below it, points c below and d above.
+BENT = np.array([[0.0, 0.0], [3.0, 0.1], [1000.0, 4.0], [1600.0, -2.0], [800.0, -300.0], [800.0, 300.0]])
+A, X, B, E, C, D = range(6)
+BENT_TRIANGLES = np.array([[A, B, X], [A, E, B], [A, C, E], [A, X, D], [X, B, D], [B, E, D]])
+BENT_LINE = np.array([[A, X], [X, B], [B, E]])
+
+
+def test_slivers_along_a_bent_line_are_flipped_to_a_vertex_off_it():
+    from foldmesh.plc.conform import unfold_line_slivers
+
+    assert np.all(_areas(BENT, BENT_TRIANGLES) > 0) and _line_only(BENT_TRIANGLES, [A, X, B, E]) == 2
+    out = unfold_line_slivers(BENT, BENT_TRIANGLES, BENT_LINE, [np.array([A, X, B, E])])
+    # No triangle left with all three corners on the line; the same region, every triangle counter-clockwise ...
+    assert _line_only(out, [A, X, B, E]) == 0
+    assert np.all(_areas(BENT, out) > 0)
+    assert _areas(BENT, out).sum() == pytest.approx(_areas(BENT, BENT_TRIANGLES).sum(), rel=1e-12)
+    # ... and every segment of the line still an edge: the slivers went to c, the vertex below.
+    assert {tuple(sorted(s)) for s in BENT_LINE.tolist()} <= _edges(out)
+    assert {tuple(sorted(t)) for t in out.tolist() if C in t} == {(A, X, C), (X, B, C), (B, E, C)}
+
+
+def test_a_sliver_closed_by_another_line_is_left_as_it_is():
+    from foldmesh.plc.conform import unfold_line_slivers
+
+    # The chord a-e is a segment too (a loop the line runs along): nothing may be flipped across it.
+    hard = np.vstack([BENT_LINE, [[A, E]]])
+    out = unfold_line_slivers(BENT, BENT_TRIANGLES, hard, [np.array([A, X, B, E])])
+    np.testing.assert_array_equal(out, BENT_TRIANGLES)
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.lists(st.floats(-0.5, 0.5), min_size=3, max_size=12), st.integers(0, 2**31 - 1))
+def test_unfolding_keeps_a_valid_triangulation_with_every_segment(bends, seed):
+    """Random gently bent lines among random points: every sliver goes; the region, segments and orientation stay."""
+    import triangle as tr
+
+    from foldmesh.plc.conform import unfold_line_slivers
+
+    rng = np.random.default_rng(seed)
+    n = len(bends)
+    x = np.sort(rng.uniform(0.0, 1000.0, n)) + np.arange(n) * 5.0
+    line = np.column_stack([x, np.asarray(bends)])
+    # Points 100 to 400 off the line on either side (slivers along it are common: nothing nearer), in a frame.
+    others = np.column_stack([rng.uniform(-200.0, 1300.0, 12), rng.choice([-1.0, 1.0], 12) * rng.uniform(100, 400, 12)])
+    frame = np.array([[-500.0, -1000.0], [1500.0, -1000.0], [1500.0, 1000.0], [-500.0, 1000.0]])
+    uv = np.vstack([line, others, frame])
+    segments = np.column_stack([np.arange(n - 1), np.arange(1, n)])
+    result = tr.triangulate({"vertices": uv, "segments": segments}, "pcYYQ")
+    assume(len(result["vertices"]) == len(uv))
+    triangles = np.asarray(result["triangles"], dtype=np.int64)
+    before = _areas(uv, triangles)
+    assume(np.all(before > 0))
+    out = unfold_line_slivers(uv, triangles, segments, [np.arange(n)])
+    after = _areas(uv, out)
+    assert np.all(after > 0)
+    assert after.sum() == pytest.approx(before.sum(), rel=1e-9)
+    assert {tuple(s) for s in segments.tolist()} <= _edges(out)
+    # Every edge is shared by at most two triangles (still a triangulation), and no triangle is left with all
+    # three corners on the line (inside the frame each has a neighbour to flip with).
+    keys = np.sort(out[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
+    assert np.unique(keys, axis=0, return_counts=True)[1].max() <= 2
+    assert _line_only(out, np.arange(n)) == 0
+
+
+def test_line_nodes_are_found_among_the_constraint_vertices():
+    from foldmesh.plc.conform import _line_nodes
+
+    lines = _network()
+    uv, xyz, segments = surface_constraints(lines, 0, _to_uv, OUTLINE)
+    found = _line_nodes(lines, 0, xyz)
+    # Surface 0's three lines (the closed one too), not the line between 1 and 2: each node once, at its row.
+    assert len(found) == 3
+    for ids, line in zip(found, [line for line in lines if 0 in line.pair]):
+        assert len(ids) == len(np.unique(line.points, axis=0))
+        assert {tuple(p) for p in xyz[ids].tolist()} == {tuple(p) for p in line.points.tolist()}
