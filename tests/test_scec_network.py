@@ -20,6 +20,8 @@ from foldmesh.geometry.intersect import chain_segments, intersect_meshes
 from foldmesh.geometry.quality import triangle_areas
 from foldmesh.io import read
 from foldmesh.model import Box, MeshOptions, Model, SurfaceSpec
+from foldmesh.plc.arrangement import WELD_REACH
+from foldmesh.tol import LOOP_SNAP
 from helpers import distance_to_triangles, tet_face_keys
 
 SCEC = Path(__file__).resolve().parents[1] / "data" / "scec_cfm"
@@ -113,13 +115,13 @@ def check_faults(result, names, length: float) -> None:
         # Two-sided: a tetrahedron on both sides of every fault triangle.
         sides = result.face_tets[np.isin(result.facet_markers, markers_of(result, name))]
         assert np.all(sides >= 0)
-        # Every fault triangle lies on the input fault (a refinement of its triangles; where an input edge goes
-        # through a line node within two snap distances instead of its crossing with the line, or a weld joined two
-        # nodes of a line across a bend of the input, the surface follows it within the snap distance, 1e-3 refine
-        # lengths).
+        # Every fault triangle lies on the input fault: a refinement of its triangles, except that an input vertex
+        # or edge within the weld reach of a line node (two snap distances, 2e-3 refine lengths) goes through that
+        # node, so the surface follows the input within that reach there (measured: at most 1.1e-3).
         centroids = result.points[faces].mean(axis=1)
         sample = centroids[:: max(len(centroids) // 300, 1)]
-        assert distance_to_triangles(sample, data.vertices, data.faces).max() <= 1e-3 * length
+        reach = WELD_REACH * LOOP_SNAP * length
+        assert distance_to_triangles(sample, data.vertices, data.faces).max() <= reach
 
 
 def check_intersection(model, result, pair, length: float) -> None:
@@ -137,14 +139,16 @@ def check_intersection(model, result, pair, length: float) -> None:
     tet_edges = np.sort(result.tets[:, [0, 1, 0, 2, 0, 3, 1, 2, 1, 3, 2, 3]].reshape(-1, 2), axis=1)
     assert {tuple(r) for r in shared.tolist()} <= {tuple(r) for r in tet_edges.tolist()}
     ends = result.points[np.unique(shared)]
-    middles = result.points[shared].mean(axis=1)
+    # Points along every edge (the ends excluded), 1/16 of it apart.
+    steps = np.linspace(0.0, 1.0, 17)[1:-1, None, None]
+    along = (result.points[shared[:, 0]] * (1.0 - steps) + result.points[shared[:, 1]] * steps).reshape(-1, 3)
     for surface in (a, b):
         # Every node on both faults within 1e-6 of the diagonal (the arrangement welds a node only where it stays
         # on every surface of its lines, and puts a node where a line crosses an input edge on that edge) ...
         assert distance_to_triangles(ends, surface.vertices, surface.faces).max() <= 1e-6 * diagonal
-        # ... and every edge between them within the snap distance (1e-3 refine lengths), where a weld joined two
-        # nodes of a line a few metres apart across a bend of the input triangles.
-        assert distance_to_triangles(middles, surface.vertices, surface.faces).max() <= 1e-3 * length
+        # ... and every edge between them too: a weld that would make a chord across a bend of the input triangles
+        # is left out (nodes metres apart stay; the conform stage flips the slivers Triangle leaves along them).
+        assert distance_to_triangles(along, surface.vertices, surface.faces).max() <= 1e-6 * diagonal
     # They cover the faults' exact intersection inside the box: the same length, and every exact node on them.
     segments, _ = intersect_meshes(a.vertices, a.faces, b.vertices, b.faces, tol=1e-10 * diagonal)
     lines = chain_segments(segments, tol=1e-9 * diagonal)

@@ -21,9 +21,11 @@ refine length:
    node on a wall line, else on an intersection line, else on a loop) --
    except that an intersection line shorter than that keeps two nodes (its
    surfaces do cross there), and that a node stays where the weld would take
-   it off a surface its lines lie on exactly (a triangulated source's input,
-   a wall) by more than the network's snap distance, or a chord of its lines
-   off one by more than ``eps``;
+   it, or a chord of its lines, off a surface its lines lie on exactly (a
+   triangulated source's input, a wall) by more than the network's snap
+   distance: two nodes of a line a few metres apart across a bend of the
+   input both stay (the conform stage flips away the slivers Triangle can
+   leave along such a bend, :func:`foldmesh.plc.conform.unfold_line_slivers`);
 2. a node within ``eps`` of a segment it does not end (a T-junction; its
    foot may lie anywhere along the segment) is inserted into that segment (a loop node moves onto the line's chord: a
    free edge gives way, an intersection line keeps its place) -- but a loop is not pinched where it passes near
@@ -286,9 +288,9 @@ def _segments(table: _Table, members: list[int]) -> tuple[np.ndarray, np.ndarray
 def _weld(table: _Table, members: list[int], sheet, eps: float, exact: dict, tol: float) -> bool:
     """Weld the members' nodes closer than ``eps`` in the sheet's parameter plane (for every line they are on).
 
-    A node is welded only where it stays within ``tol`` of the ``exact``
-    surfaces of every line it is on, and its chords to its neighbours along
-    them within the snap distance (:func:`_stays_on`): a weld that would take
+    A node is welded only where it and its chords to its neighbours along
+    every line it is on stay within ``tol`` of the ``exact`` surfaces of
+    those lines (:func:`_stays_on`): a weld that would take
     a line's node off one of its surfaces -- onto another line's node near a
     triple point that is not there -- or join two nodes of a line whose chord
     would cut across a bend of the input triangles is left out, and the nodes
@@ -346,10 +348,8 @@ def _stays_on(table: _Table, moved: np.ndarray, target: np.ndarray, exact: dict,
     plane or None)``), the node at its new place may lie no farther than
     ``tol`` from the surface (or than it does now), and its chords to its
     neighbours along the line (those at their new places too) no farther
-    than the surface's snap distance (:data:`~foldmesh.tol.LOOP_SNAP` of its
-    refine length; or than the nodes do now): the nodes of a line stay on
-    both its surfaces, and its segments as close as the surfaces' triangles
-    keep to their input.  A chord between two points of a triangulated
+    than ``tol`` either (or than the nodes do now): the nodes and segments
+    of a line stay on both its surfaces.  A chord between two points of a triangulated
     surface leaves it most where it crosses an input edge (between those
     crossings surface and chord are both straight), so that is where it is
     measured; a wall is a plane, its chords stay on it.  Shape (len(moved),).
@@ -382,7 +382,7 @@ def _stays_on(table: _Table, moved: np.ndarray, target: np.ndarray, exact: dict,
                     a, b = new[ends[c, 0]], new[ends[c, 1]]
                     allowed = np.maximum(np.abs(sheet.offset(old[ends[c, 0]])),
                                          np.abs(sheet.offset(old[ends[c, 1]])))
-                    off = np.abs(sheet.offset(a + u[:, None] * (b - a))) > np.maximum(allowed, LOOP_SNAP * sheet.length)
+                    off = np.abs(sheet.offset(a + u[:, None] * (b - a))) > np.maximum(allowed, tol)
                     ok[where[ends[c[off], 0]]] = False
             ok[where[node[bad]]] = False
     return ok

@@ -218,3 +218,48 @@ def test_random_wall_lines_keep_every_node_on_their_walls(lines_in):
     for i, j, s, t in self_crossings(segs[:, :, :2], eps=0.0):
         ends_i, ends_j = segs[int(i)].round(6).tolist(), segs[int(j)].round(6).tolist()
         assert any(p in ends_j for p in ends_i)
+
+
+def ridge_sheet():
+    """A triangulated source bent along the ridge x = 500 (z = 20 there, 0 at x = 0 and 1000): four triangles."""
+    from foldmesh.boundary import mesh_loops
+    from foldmesh.surface.triangulated import sheet_from_mesh
+    from foldmesh.unfold import parameterize
+
+    vertices = np.array([[0, 0, 0], [500, 0, 20], [1000, 0, 0], [0, 1000, 0], [500, 1000, 20], [1000, 1000, 0]],
+                        float)
+    faces = np.array([[0, 1, 4], [0, 4, 3], [1, 2, 5], [1, 5, 4]])
+    frame, _ = parameterize(vertices, method="pca")
+    return sheet_from_mesh("F", 1, "fault", vertices, faces, mesh_loops(vertices, faces), frame, LENGTH,
+                           unfold="pca")
+
+
+def ridge_height(x):
+    return 20.0 * (1.0 - np.abs(np.asarray(x) - 500.0) / 500.0)
+
+
+def test_a_weld_never_cuts_a_line_across_a_bend_of_its_triangulated_source():
+    # F's line with the plane y = 300 has a node wherever it crosses an input edge (the ridge x = 500 and the two
+    # diagonals, x = 150 and 650), and one 0.15 short of the ridge (below the weld
+    # reach, 0.2).  Welded, the chord from the remaining node to the next would cut under the ridge by 6e-3 (far
+    # above the snap distance, 1e-6; the old rule allowed the loop snap distance, 0.1): both nodes stay.
+    sheets = [ridge_sheet(), Sheet("G", 2, "fault", PlaneFrame(np.array([0.0, 300, 0]),
+                                                                 np.array([[1.0, 0, 0], [0, 0, 1], [0, -1, 0]])),
+                                   None, LENGTH)]
+    assert sheets[0].keeps_input
+    x = np.array([100.0, 150.0, 300.0, 499.85, 500.0, 650.0, 700.0, 900.0])
+    line = Line((0, 1), np.column_stack([x, np.full(len(x), 300.0), ridge_height(x)]), False,
+                np.arange(len(x), dtype=np.int64))
+    lines, _, _ = arrange_lines([line], [], sheets, tol=1e-6)
+    (kept,) = lines
+    assert len(kept.points) == len(x) and np.any(kept.points[:, 0] == 500.0)
+    # Every chord follows F within the snap distance, at the ridge too.
+    steps = np.linspace(0.0, 1.0, 101)[:, None, None]
+    along = (kept.points[:-1] * (1 - steps) + kept.points[1:] * steps).reshape(-1, 3)
+    assert np.abs(along[:, 2] - ridge_height(along[:, 0])).max() <= 1e-6
+    # Two nodes as close on one facet (no bend between them) are welded as before.
+    x = np.array([100.0, 150.0, 300.0, 399.85, 400.0, 500.0, 650.0, 700.0, 900.0])
+    flat = Line((0, 1), np.column_stack([x, np.full(len(x), 300.0), ridge_height(x)]), False,
+                np.arange(len(x), dtype=np.int64))
+    (welded,), _, _ = arrange_lines([flat], [], sheets, tol=1e-6)
+    assert len(welded.points) == len(x) - 1
