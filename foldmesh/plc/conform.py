@@ -27,9 +27,6 @@ __all__ = ["surface_constraints", "conform_surfaces", "conform_sheet", "kept_aga
 
 #: How many of the nearest lines an error names.
 NAMED_LINES = 3
-#: Most passes of :func:`unfold_line_slivers` over a surface's triangles (a pass flips every sliver it can; one
-#: whose neighbour is a sliver too goes in the next pass, once that neighbour is flipped).
-FLIP_PASSES = 8
 
 
 def conform_surfaces(sheets, network: Network, sides: dict, box: Box, *, min_angle: float,
@@ -227,12 +224,17 @@ def unfold_line_slivers(uv: np.ndarray, triangles: np.ndarray, segments: np.ndar
         shared = set.intersection(*({q for q in range(len(lines)) if int(v) in on[q]} for v in tri))
         return min(shared) if shared else -1
 
-    for _ in range(FLIP_PASSES):
+    limit, passes = None, 0
+    while True:
         # Corners on lines, those on one line only all on the same one (triple points may be on several).
         single = np.where(count[triangles] == 1, label[triangles], -1)
         top = single.max(axis=1)
         candidates = np.flatnonzero((count[triangles] > 0).all(axis=1)
                                     & ((single == top[:, None]) | (single < 0)).all(axis=1))
+        # A pass flips the slivers it can; one behind another sliver goes in a later pass: at most one pass per
+        # sliver there was (each flip removes one), whatever a corner on two lines does.
+        limit = len(candidates) if limit is None else limit
+        passes += 1
         flipped = False
         for t in candidates:
             q = common(triangles[t])
@@ -260,9 +262,8 @@ def unfold_line_slivers(uv: np.ndarray, triangles: np.ndarray, segments: np.ndar
                 triangles[t], triangles[u] = first, second
                 flipped = True
                 break
-        if not flipped:
-            break
-    return triangles
+        if not flipped or passes > limit:
+            return triangles
 
 
 def _signed_area(uv: np.ndarray, tri: np.ndarray) -> float:

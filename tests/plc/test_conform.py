@@ -186,3 +186,22 @@ def test_line_nodes_are_found_among_the_constraint_vertices():
     for ids, line in zip(found, [line for line in lines if 0 in line.pair]):
         assert len(ids) == len(np.unique(line.points, axis=0))
         assert {tuple(p) for p in xyz[ids].tolist()} == {tuple(p) for p in line.points.tolist()}
+
+
+def test_a_fan_of_slivers_behind_each_other_is_unfolded_pass_by_pass():
+    from foldmesh.plc.conform import unfold_line_slivers
+
+    # Ten line nodes on an arc 0.2 high over 900 m, fanned from its first node (eight slivers, each behind the
+    # next: only the last touches c below the chord), and d above.
+    x = np.arange(10) * 100.0
+    uv = np.vstack([np.column_stack([x, 0.01 * (x / 100) * (9 - x / 100)]), [[450.0, -300.0], [450.0, 300.0]]])
+    c, d = 10, 11
+    triangles = [[0, i + 1, i] for i in range(1, 9)] + [[0, 9, c]] + [[i, i + 1, d] for i in range(9)]
+    triangles = np.array([t if _areas(uv, np.array([t]))[0] > 0 else t[::-1] for t in triangles])
+    segments = np.column_stack([np.arange(9), np.arange(1, 10)])
+    assert _line_only(triangles, np.arange(10)) == 8
+    out = unfold_line_slivers(uv, triangles, segments, [np.arange(10)])
+    assert _line_only(out, np.arange(10)) == 0 and np.all(_areas(uv, out) > 0)
+    assert _areas(uv, out).sum() == pytest.approx(_areas(uv, triangles).sum(), rel=1e-12)
+    # Every node is joined to c: the fan is now c's.
+    assert {v for t in out.tolist() if c in t for v in t} == set(range(10)) | {c}
