@@ -23,7 +23,7 @@ from foldmesh.surface import MeshSheet, kept_side, triangulate
 from foldmesh.tol import LOOP_SNAP, Tolerance
 
 __all__ = ["surface_constraints", "conform_surfaces", "conform_sheet", "kept_against", "with_input_edges",
-           "lines_near"]
+           "lines_near", "unfold_line_slivers"]
 
 #: How many of the nearest lines an error names.
 NAMED_LINES = 3
