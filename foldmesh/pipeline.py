@@ -181,7 +181,9 @@ def mesh(model: Model, *, progress: Progress | None = None, isolate: bool = True
     with timer.stage("quality", "measuring element quality"):
         quality, volumes = measure_quality(tetra.points, tetra.tets, min_dihedral=model.mesh.min_dihedral,
                                            max_radius_edge=model.mesh.final_radius_edge_bound)
-        checks = assembled.checks + volume.check_volume(volumes, box, tol, mesher=model.mesh.mesher)
+        checks = assembled.checks + volume.check_volume(volumes, box, tol, mesher=model.mesh.mesher,
+                                                        points=tetra.points, tets=tetra.tets, origin=origin,
+                                                        optimize=model.mesh.optimize)
         wells_report = volume.well_report(assembled.well_ids, network.wells.counts, tetra.points, tetra.tets,
                                           assembled.plc, tol)
         checks += ["wells_are_mesh_edges"] if assembled.well_ids else []

@@ -15,7 +15,8 @@ __all__ = ["check_volume", "well_report", "TET_EDGES"]
 TET_EDGES = np.array([[0, 1], [0, 2], [0, 3], [1, 2], [1, 3], [2, 3]])
 
 
-def check_volume(volumes: np.ndarray, box: Box, tol: Tolerance, *, mesher: str = "tetgen") -> list[str]:
+def check_volume(volumes: np.ndarray, box: Box, tol: Tolerance, *, mesher: str = "tetgen", points=None,
+                 tets=None, origin=(0.0, 0.0, 0.0), optimize: str = "mmg") -> list[str]:
     """Every tetrahedron has positive volume and together they fill the box.
 
     Parameters
@@ -26,6 +27,11 @@ def check_volume(volumes: np.ndarray, box: Box, tol: Tolerance, *, mesher: str =
     tol : Tolerance
     mesher : {"tetgen", "tetwild"}
         TetGen keeps the walls exactly; fTetWild's walls may stray by its envelope.
+    points, tets : (n, 3) float and (m, 4) int, optional
+        The mesh, for the place of a flat tetrahedron in the message (``origin`` added: the user's frame).
+    optimize : str
+        ``[mesh] optimize`` of the run: without the MMG stage's repair, the message says it would remove the flat
+        tetrahedra TetGen can leave between coplanar marked triangles.
 
     Returns
     -------
@@ -36,8 +42,17 @@ def check_volume(volumes: np.ndarray, box: Box, tol: Tolerance, *, mesher: str =
     ------
     MeshingError
     """
-    if np.any(volumes <= 0):
-        raise MeshingError(f"{int(np.sum(volumes <= 0))} tetrahedra have zero or negative volume")
+    flat = np.flatnonzero(volumes <= 0)
+    if len(flat):
+        where = ""
+        if points is not None and tets is not None:
+            place = np.asarray(points)[np.asarray(tets)[flat[0]]].mean(axis=0) + np.asarray(origin, dtype=float)
+            where = f", first near {[float(f'{c:.10g}') for c in place]}"
+        fix = ('[mesh] optimize = "mmg" (the default) repairs the flat tetrahedra TetGen can leave between coplanar '
+               "marked triangles" if optimize != "mmg" and mesher == "tetgen" else
+               'try another refine_length, or mesher = "tetwild"' if mesher == "tetgen" else
+               'try another refine_length, or mesher = "tetgen"')
+        raise MeshingError(f"{len(flat)} tetrahedra have zero or negative volume{where}; {fix}")
     total = float(volumes.sum())
     if mesher == "tetgen":
         allowed = tol.fill_volume * box.volume

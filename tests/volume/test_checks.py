@@ -53,6 +53,24 @@ def test_a_flat_tet_is_refused(cube):
         check_volume(np.append(volumes, 0.0), BOX, TOL)
 
 
+def test_a_flat_tet_is_placed_in_the_users_frame_and_the_repair_named(cube):
+    points, tets, volumes = cube
+    # Tet 7 made flat (its fourth corner onto its first): the message gives its place (plus the origin) and, without
+    # the MMG stage, that its repair removes such tetrahedra.
+    flat = tets.copy()
+    flat[7, 3] = flat[7, 0]
+    origin = np.array([5.0e5, 7.0e6, 0.0])
+    place = points[flat[7]].mean(axis=0) + origin
+    with pytest.raises(MeshingError, match=r"^1 tetrahedra have zero or negative volume, first near \[") as error:
+        check_volume(tet_signed_volumes(points, flat), BOX, TOL, points=points, tets=flat, origin=origin,
+                     optimize="none")
+    numbers = [float(v) for v in str(error.value).split("[")[1].split("]")[0].split(",")]
+    np.testing.assert_allclose(numbers, place, rtol=1e-9)
+    assert 'optimize = "mmg"' in str(error.value)
+    with pytest.raises(MeshingError, match="another refine_length"):
+        check_volume(tet_signed_volumes(points, flat), BOX, TOL, points=points, tets=flat)
+
+
 def test_a_missing_tet_leaves_a_hole_that_is_refused(cube):
     _, _, volumes = cube
     with pytest.raises(MeshingError, match=r"the tetrahedra fill 3\.2\d*e\+08 of the domain's 3\.24e\+08: the mesh "
