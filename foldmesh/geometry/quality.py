@@ -15,7 +15,7 @@ import numpy as np
 
 from foldmesh.geometry.jit import njit
 
-__all__ = ["triangle_areas", "tet_volumes", "radius_edge_ratio", "dihedral_angles", "aspect_ratio", "statistics", "quality_summary",
+__all__ = ["triangle_areas", "signed_areas", "tet_volumes", "radius_edge_ratio", "dihedral_angles", "aspect_ratio", "statistics", "quality_summary",
            "tet_measures", "measure_quality",
            "bounds_met"]
 
@@ -26,6 +26,12 @@ def triangle_areas(vertices: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     """Areas of (m, 3) triangles on (n, 3) vertices, shape (m,)."""
     a, b, c = (vertices[triangles[:, k]] for k in range(3))
     return 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1)
+
+
+def signed_areas(uv: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    """Signed areas of (m, 3) triangles on (n, 2) points, shape (m,); positive counter-clockwise."""
+    a, b, c = uv[triangles[:, 0]], uv[triangles[:, 1]], uv[triangles[:, 2]]
+    return 0.5 * ((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
 
 
 def tet_volumes(points: np.ndarray, tets: np.ndarray) -> np.ndarray:

@@ -14,6 +14,7 @@ from scipy.spatial import cKDTree
 
 from foldmesh import boundary
 from foldmesh.geometry.pieces import interior_edges
+from foldmesh.geometry.quality import signed_areas
 from foldmesh.geometry.segments import points_on_segments, segment_crossings, split_segments
 from foldmesh.model import Box
 from foldmesh.plc.assemble import unique_rows
@@ -254,21 +255,15 @@ def unfold_line_slivers(uv: np.ndarray, triangles: np.ndarray, segments: np.ndar
                 if c in on[q]:
                     continue
                 mid = int(np.setdiff1d(tri, [a, b])[0])
-                first, second = np.array([a, mid, c]), np.array([mid, b, c])
-                if _signed_area(uv, first) * _signed_area(uv, second) <= 0:
+                pair = np.array([[a, mid, c], [mid, b, c]])
+                area = signed_areas(uv, pair)
+                if area[0] * area[1] <= 0:
                     continue  # not a convex quadrilateral: the flip would fold
-                if _signed_area(uv, first) < 0:
-                    first, second = first[[0, 2, 1]], second[[0, 2, 1]]
-                triangles[t], triangles[u] = first, second
+                triangles[[t, u]] = pair if area[0] > 0 else pair[:, [0, 2, 1]]
                 flipped = True
                 break
         if not flipped or passes > limit:
             return triangles
-
-
-def _signed_area(uv: np.ndarray, tri: np.ndarray) -> float:
-    p, q, r = uv[tri]
-    return 0.5 * float((q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0]))
 
 
 def surface_constraints(lines, surface: int, to_uv, outline_uv: np.ndarray, points=None):

@@ -25,6 +25,7 @@ from scipy.spatial import cKDTree
 
 from foldmesh.datatypes import PlaneFrame
 from foldmesh.errors import SurfaceError, UnfoldError
+from foldmesh.geometry.quality import signed_areas
 from foldmesh.geometry.resample import subdivide_loop
 from foldmesh.surface.triangulate import triangulate
 from foldmesh.tol import EDGE_ON_AREA
@@ -35,11 +36,6 @@ __all__ = ["SurfaceProjection", "remesh", "hole_seed"]
 INSIDE_SLACK = 1e-9
 #: Candidates examined for points outside every triangle (nearest by centroid).
 NEAREST_CANDIDATES = 16
-
-
-def _signed_areas(uv: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    a, b, c = uv[faces[:, 0]], uv[faces[:, 1]], uv[faces[:, 2]]
-    return 0.5 * ((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
 
 
 def _barycentric(points: np.ndarray, tri: np.ndarray) -> np.ndarray:
@@ -251,7 +247,7 @@ class SurfaceProjection:
         another triangle (two layers overlap).
         """
         uv, faces = self.uv, self.faces
-        area = np.abs(_signed_areas(uv, faces))
+        area = np.abs(signed_areas(uv, faces))
         scale = float(np.ptp(uv, axis=0).max()) or 1.0
         flat = area <= EDGE_ON_AREA * scale**2
         directed = faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2)
@@ -314,7 +310,7 @@ def hole_seed(loop_uv: np.ndarray, name: str) -> np.ndarray:
     if len(tris) == 0:
         raise SurfaceError(f"surface {name!r}: a hole of {k} boundary vertices has no area in the parameter plane")
     verts = np.asarray(result["vertices"], dtype=float)
-    return verts[tris[np.argmax(np.abs(_signed_areas(verts, tris)))]].mean(axis=0)
+    return verts[tris[np.argmax(np.abs(signed_areas(verts, tris)))]].mean(axis=0)
 
 def remesh(
     vertices,

@@ -25,6 +25,7 @@ from scipy.sparse.csgraph import breadth_first_order, connected_components
 from scipy.sparse.linalg import splu
 
 from foldmesh.errors import SurfaceError, UnfoldError
+from foldmesh.geometry.quality import signed_areas
 from foldmesh.unfold.isomap import choose_landmarks, landmark_mds
 
 __all__ = ["mesh_unfolding", "one_to_one_unfolding", "is_embedding", "orient_faces", "MESH_LANDMARKS",
@@ -161,7 +162,7 @@ def mesh_unfolding(vertices, faces, *, landmarks: int = MESH_LANDMARKS, iteratio
     chosen, geodesic = choose_landmarks(matrix, min(landmarks, k))
     uv = landmark_mds(geodesic, chosen)
     lf = local[faces]
-    signed = _signed(uv, lf)
+    signed = signed_areas(uv, lf)
     if np.sum(signed) < 0:
         uv[:, 1] *= -1.0  # MDS mirrors at random; the triangles must stay counter-clockwise
     # 2. As-rigid-as-possible refinement with cotangent weights.
@@ -249,7 +250,7 @@ def is_embedding(uv: np.ndarray, faces: np.ndarray, loop: np.ndarray) -> bool:
     from foldmesh.geometry.segments import segment_crossings
 
     scale = float(np.ptp(uv, axis=0).max()) or 1.0
-    if not np.all(_signed(uv, faces) > MIN_MAP_AREA * scale**2):
+    if not np.all(signed_areas(uv, faces) > MIN_MAP_AREA * scale**2):
         return False
     ring = uv[loop]
     segments = np.stack([ring, np.roll(ring, -1, axis=0)], axis=1)
@@ -354,8 +355,3 @@ class _Arap:
         out = uv.copy()
         out[self.keep] = self.solve.solve(rhs[self.keep] - self.pinned * uv[0])
         return out
-
-
-def _signed(uv: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    a, b, c = uv[faces[:, 0]], uv[faces[:, 1]], uv[faces[:, 2]]
-    return 0.5 * ((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))

@@ -48,10 +48,13 @@ def check_volume(volumes: np.ndarray, box: Box, tol: Tolerance, *, mesher: str =
         if points is not None and tets is not None:
             place = np.asarray(points)[np.asarray(tets)[flat[0]]].mean(axis=0) + np.asarray(origin, dtype=float)
             where = f", first near {[float(f'{c:.10g}') for c in place]}"
-        fix = ('[mesh] optimize = "mmg" (the default) repairs the flat tetrahedra TetGen can leave between coplanar '
-               "marked triangles" if optimize != "mmg" and mesher == "tetgen" else
-               'try another refine_length, or mesher = "tetwild"' if mesher == "tetgen" else
-               'try another refine_length, or mesher = "tetgen"')
+        if mesher != "tetgen":
+            fix = 'try another refine_length, or mesher = "tetgen"'
+        elif optimize != "mmg":
+            fix = ('[mesh] optimize = "mmg" (the default) repairs the flat tetrahedra TetGen can leave between '
+                   "coplanar marked triangles")
+        else:
+            fix = 'try another refine_length, or mesher = "tetwild"'
         raise MeshingError(f"{len(flat)} tetrahedra have zero or negative volume{where}; {fix}")
     total = float(volumes.sum())
     if mesher == "tetgen":
